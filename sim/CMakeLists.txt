@@ -46,3 +46,9 @@ target_include_directories(viab_sim_blocks PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_sim_blocks
   PUBLIC viab_eigen absl::status absl::statusor
   PRIVATE viab_warnings viab_optimise)
+
+# The 6-DOF simulator plant (sim/sixdof) and the NDI controller (sim/control).
+add_subdirectory(sixdof)
+# Sensor models and the INS/GPS/baro EKF (sim/sensors, sim/estimation).
+add_subdirectory(sensors)
+add_subdirectory(estimation)
