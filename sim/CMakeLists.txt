@@ -49,3 +49,6 @@ target_link_libraries(viab_sim_blocks
 
 # The 6-DOF simulator plant (sim/sixdof) and the NDI controller (sim/control).
 add_subdirectory(sixdof)
+# Sensor models and the INS/GPS/baro EKF (sim/sensors, sim/estimation).
+add_subdirectory(sensors)
+add_subdirectory(estimation)
