@@ -1,2 +1,5 @@
 add_executable(solver_bench solver_bench.cc)
 target_link_libraries(solver_bench PRIVATE viab_solver benchmark::benchmark viab_warnings)
+
+add_executable(sixdof_bench sixdof_bench.cc)
+target_link_libraries(sixdof_bench PRIVATE viab_sixdof benchmark::benchmark viab_warnings)

@@ -25,3 +25,8 @@ foreach(name dryden_test actuator_test)
   target_link_libraries(${name} PRIVATE viab_sim_blocks GTest::gtest_main viab_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 endforeach()
+
+# Tests of the 6-DOF plant (sim/sixdof) and the NDI controller (sim/control).
+add_executable(sixdof_plant_test sixdof_plant_test.cc)
+target_link_libraries(sixdof_plant_test PRIVATE viab_sixdof GTest::gtest_main viab_warnings)
+gtest_discover_tests(sixdof_plant_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)

@@ -1,0 +1,128 @@
+#include "sim/sixdof/plant.h"
+
+#include <cmath>
+
+#include "gtest/gtest.h"
+#include "sim/aircraft/trim.h"
+
+namespace viab::sim {
+namespace {
+
+using aircraft::kDegToRad;
+
+constexpr double kH = 9980.0;  // the paper's cruise point
+constexpr double kV = 186.0;
+
+AircraftPlant Trimmed(double dt) {
+  PlantOptions options;
+  options.dt = dt;
+  absl::StatusOr<AircraftPlant> plant =
+      AircraftPlant::CreateTrimmed(aircraft::Aircraft{}, kH, kV, 0.0, options);
+  EXPECT_TRUE(plant.ok()) << plant.status();
+  return *std::move(plant);
+}
+
+TEST(AircraftPlantTest, ReducedViewAtTrimEqualsTrim) {
+  const aircraft::TrimPoint trim = aircraft::TrimLongitudinal(aircraft::Aircraft{}, kH, kV, 0.0);
+  ASSERT_TRUE(trim.status.ok());
+  const AircraftPlant plant = Trimmed(1e-3);
+  const aircraft::ReducedState x = plant.ReducedView();
+  EXPECT_NEAR(x.h, kH, 1e-9);
+  EXPECT_NEAR(x.v_k, kV, 1e-9);
+  EXPECT_NEAR(x.gamma_k, 0.0, 1e-12);
+  EXPECT_NEAR(x.chi_k, 0.0, 1e-12);
+  EXPECT_NEAR(x.alpha_k, trim.alpha, 1e-12);
+  EXPECT_NEAR(x.beta_k, 0.0, 1e-12);
+  EXPECT_NEAR(x.mu_k, 0.0, 1e-12);
+  EXPECT_NEAR(x.delta_t, trim.delta_t, 1e-12);
+  // The paper's trim (section 6): alpha_K 2.36 deg, eta -1.13 deg, delta_T 84.36 %.
+  EXPECT_NEAR(x.alpha_k / kDegToRad, 2.36, 0.01);
+  EXPECT_NEAR(plant.surfaces().elevator / kDegToRad, -1.13, 0.01);
+  EXPECT_NEAR(plant.Euler().theta, trim.theta, 1e-12);
+  // At trim the specific force balances gravity: (0, 0, -g) in O.
+  const Vec3 f_o = plant.RotOB() * plant.specific_force_b();
+  EXPECT_NEAR(f_o.z(), -aircraft::kG0, 1e-6);
+  EXPECT_NEAR(f_o.x(), 0.0, 1e-6);
+}
+
+TEST(AircraftPlantTest, TrimmedStartStaysTrimmedAndQuaternionStaysUnit) {
+  // The paper's step, 10 s: 1e5 steps.
+  AircraftPlant plant = Trimmed(1e-4);
+  const SurfaceCommands hold = plant.initial_command();
+  double max_norm_error = 0.0;
+  for (int k = 0; k < 100000; ++k) {
+    plant.Step(hold, Vec3::Zero());
+    max_norm_error = std::max(max_norm_error, std::abs(plant.attitude().norm() - 1.0));
+  }
+  EXPECT_NEAR(plant.time(), 10.0, 1e-6);
+  const aircraft::ReducedState x = plant.ReducedView();
+  EXPECT_LT(std::abs(x.h - kH), 1.0);
+  EXPECT_LT(std::abs(x.v_k - kV), 0.1);
+  EXPECT_LT(std::abs(x.gamma_k), 0.01 * kDegToRad);
+  EXPECT_LT(std::abs(x.beta_k) + std::abs(x.mu_k) + std::abs(x.chi_k), 1e-9);
+  EXPECT_LT(plant.omega_b().norm(), 1e-4);
+  EXPECT_LT(max_norm_error, 1e-12);
+  EXPECT_NEAR(plant.position_o().x(), kV * 10.0, 0.5);
+}
+
+TEST(AircraftPlantTest, QuaternionNormPreservedWhileRolling) {
+  AircraftPlant plant = Trimmed(1e-3);
+  SurfaceCommands cmd = plant.initial_command();
+  cmd.aileron = 10.0 * kDegToRad;
+  for (int k = 0; k < 3000; ++k) {
+    plant.Step(cmd, Vec3::Zero());
+    ASSERT_NEAR(plant.attitude().norm(), 1.0, 1e-12);
+  }
+  // Positive aileron rolls left (Cl < 0, aerodynamics.h): the bank is negative.
+  EXPECT_LT(plant.omega_b().x(), 0.0);
+  EXPECT_LT(plant.ReducedView().mu_k, -2.0 * kDegToRad);
+  // Now with sideslipping wind and rudder: still a unit quaternion.
+  cmd.rudder = -3.0 * kDegToRad;
+  for (int k = 0; k < 3000; ++k) {
+    plant.Step(cmd, Vec3(1.0, -2.0, 0.5));
+    ASSERT_NEAR(plant.attitude().norm(), 1.0, 1e-12);
+  }
+}
+
+TEST(AircraftPlantTest, ActuatorsFollowCommandsWithinRateLimit) {
+  AircraftPlant plant = Trimmed(1e-3);
+  SurfaceCommands cmd = plant.initial_command();
+  cmd.elevator = -15.0 * kDegToRad;
+  cmd.aileron = 50.0 * kDegToRad;  // beyond the 20 deg stop
+  const double eta0 = plant.surfaces().elevator;
+  plant.Step(cmd, Vec3::Zero());
+  EXPECT_LE(std::abs(plant.surfaces().elevator - eta0), 40.0 * kDegToRad * 1e-3 + 1e-12);
+  for (int k = 0; k < 2000; ++k) plant.Step(cmd, Vec3::Zero());
+  EXPECT_NEAR(plant.surfaces().elevator, cmd.elevator, 1e-4);
+  EXPECT_NEAR(plant.surfaces().aileron, 20.0 * kDegToRad, 1e-12);
+}
+
+TEST(AircraftPlantTest, HeadwindRaisesAirspeedNotGroundSpeed) {
+  AircraftPlant plant = Trimmed(1e-3);
+  const Vec3 headwind_b(-5.0, 0.0, 0.0);  // wind blowing towards the tail
+  plant.Step(plant.initial_command(), headwind_b);
+  EXPECT_NEAR(plant.airspeed_b().x() - plant.velocity_b().x(), 5.0, 1e-12);
+  for (int k = 0; k < 1000; ++k) plant.Step(plant.initial_command(), headwind_b);
+  // More airspeed gives more lift: the aircraft climbs.
+  EXPECT_GT(plant.ReducedView().gamma_k, 0.0);
+}
+
+TEST(AircraftPlantTest, EngineFollowsThrustCommand) {
+  AircraftPlant plant = Trimmed(1e-3);
+  SurfaceCommands cmd = plant.initial_command();
+  const double start = plant.delta_t();
+  cmd.delta_t = start + 0.1;
+  for (int k = 0; k < 20000; ++k) plant.Step(cmd, Vec3::Zero());
+  // 20 s is ~5 engine time constants at this point (propulsion.h: ~4 s).
+  EXPECT_NEAR(plant.delta_t(), start + 0.1, 0.01);
+}
+
+TEST(AircraftPlantTest, RejectsBadOptions) {
+  PlantOptions options;
+  options.dt = 0.0;
+  EXPECT_FALSE(AircraftPlant::CreateTrimmed(aircraft::Aircraft{}, kH, kV, 0.0, options).ok());
+  EXPECT_FALSE(AircraftPlant::CreateTrimmed(aircraft::Aircraft{}, 20000.0, kV).ok());
+}
+
+}  // namespace
+}  // namespace viab::sim
