@@ -49,6 +49,18 @@ target_link_libraries(viab_sim_blocks
 
 # The 6-DOF simulator plant (sim/sixdof) and the NDI controller (sim/control).
 add_subdirectory(sixdof)
+add_subdirectory(control)
 # Sensor models and the INS/GPS/baro EKF (sim/sensors, sim/estimation).
 add_subdirectory(sensors)
 add_subdirectory(estimation)
+
+# The viability controller (eq. 12 over Table 4's candidates) and the kernel oracle it asks:
+# an in-process kernel file here; the kernel service's gRPC client implements the same
+# interface.
+add_library(viab_viability STATIC
+  viability/kernel_oracle.cc
+  viability/viability_controller.cc)
+target_include_directories(viab_viability PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(viab_viability
+  PUBLIC viab_solver viab_aircraft
+  PRIVATE absl::strings viab_warnings viab_optimise)

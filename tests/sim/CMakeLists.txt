@@ -30,3 +30,21 @@ endforeach()
 add_executable(sixdof_plant_test sixdof_plant_test.cc)
 target_link_libraries(sixdof_plant_test PRIVATE viab_sixdof GTest::gtest_main viab_warnings)
 gtest_discover_tests(sixdof_plant_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
+
+# Tests of the sensor models (sim/sensors) and the EKF (sim/estimation); synthetic_flight.h is
+# their shared truth trajectory.
+add_executable(sensors_test sensors_test.cc)
+target_link_libraries(sensors_test PRIVATE viab_sensors GTest::gtest_main viab_warnings)
+gtest_discover_tests(sensors_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
+add_executable(ekf_test ekf_test.cc)
+target_link_libraries(ekf_test PRIVATE viab_ekf viab_aircraft GTest::gtest_main viab_warnings)
+gtest_discover_tests(ekf_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
+add_executable(ndi_test ndi_test.cc)
+target_link_libraries(ndi_test PRIVATE viab_ndi_closed_loop GTest::gtest_main viab_warnings)
+gtest_discover_tests(ndi_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
+
+# The viability controller against a kernel solved in the test.
+add_executable(viability_controller_test viability_controller_test.cc)
+target_link_libraries(viability_controller_test PRIVATE viab_viability viab_reduced_model
+  GTest::gtest_main viab_warnings)
+gtest_discover_tests(viability_controller_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
