@@ -10,8 +10,8 @@ namespace viab::sim {
 namespace {
 
 void BM_PlantStep(benchmark::State& state) {
-  absl::StatusOr<AircraftPlant> plant = AircraftPlant::CreateTrimmed(aircraft::Aircraft{}, 9980.0,
-                                                                     186.0);
+  absl::StatusOr<AircraftPlant> plant =
+      AircraftPlant::CreateTrimmed(aircraft::Aircraft{}, 9980.0, 186.0);
   if (!plant.ok()) {
     state.SkipWithError("no trim");
     return;
@@ -23,9 +23,8 @@ void BM_PlantStep(benchmark::State& state) {
     plant->Step(cmd, wind);
     benchmark::DoNotOptimize(plant->velocity_b());
   }
-  state.counters["sim_s_per_wall_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()) * plant->dt(),
-                         benchmark::Counter::kIsRate);
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * plant->dt(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PlantStep);
 

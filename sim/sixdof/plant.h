@@ -52,9 +52,9 @@ struct SurfaceCommands {
 struct PlantOptions {
   double dt = 1e-4;  // s
   // Second-order actuators (sim/actuators); position limits come from Aircraft::limits.
-  double actuator_omega = 40.0;                       // rad/s
-  double actuator_zeta = 0.7;                         //
-  double actuator_rate_limit = 40.0 * kRadPerDeg;     // rad/s
+  double actuator_omega = 40.0;                    // rad/s
+  double actuator_zeta = 0.7;                      //
+  double actuator_rate_limit = 40.0 * kRadPerDeg;  // rad/s
 };
 
 // Actuator configurations of the three surfaces for `aircraft` (its position limits) and the

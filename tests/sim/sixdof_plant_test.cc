@@ -1,9 +1,8 @@
-#include "sim/sixdof/plant.h"
-
 #include <cmath>
 
 #include "gtest/gtest.h"
 #include "sim/aircraft/trim.h"
+#include "sim/sixdof/plant.h"
 
 namespace viab::sim {
 namespace {
