@@ -3,3 +3,6 @@ target_link_libraries(solver_bench PRIVATE viab_solver benchmark::benchmark viab
 
 add_executable(sixdof_bench sixdof_bench.cc)
 target_link_libraries(sixdof_bench PRIVATE viab_sixdof benchmark::benchmark viab_warnings)
+
+add_executable(ekf_bench ekf_bench.cc)
+target_link_libraries(ekf_bench PRIVATE viab_ekf benchmark::benchmark viab_warnings)
