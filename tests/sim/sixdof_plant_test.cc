@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "gtest/gtest.h"
+#include "sim/aircraft/atmosphere.h"
 #include "sim/aircraft/trim.h"
 #include "sim/sixdof/plant.h"
 
@@ -114,6 +115,39 @@ TEST(AircraftPlantTest, EngineFollowsThrustCommand) {
   for (int k = 0; k < 20000; ++k) plant.Step(cmd, Vec3::Zero());
   // 20 s is ~5 engine time constants at this point (propulsion.h: ~4 s).
   EXPECT_NEAR(plant.delta_t(), start + 0.1, 0.01);
+}
+
+TEST(AircraftPlantTest, FirstStepMatchesEulerAngleRigidBody) {
+  // The quaternion plant against rigid_body.h's Euler-angle form from a rolling, yawing,
+  // sideslipping state: one Euler step of each must agree (alpha_dot is 0 on a first step).
+  aircraft::RigidBodyState s;
+  s.position_o = Vec3(10.0, -20.0, -kH);
+  s.velocity_b = Vec3(185.0, 6.0, 9.0);
+  s.omega_b = Vec3(0.05, -0.02, 0.03);
+  s.phi = 0.3;
+  s.theta = 0.1;
+  s.psi = -0.7;
+  aircraft::ControlSurfaces surfaces;
+  surfaces.aileron = 0.05;
+  surfaces.elevator = -0.03;
+  surfaces.rudder = 0.02;
+  const Vec3 wind(2.0, -1.0, 0.5);
+  const aircraft::Aircraft plane;
+  PlantOptions options;
+  options.dt = 1e-3;
+  absl::StatusOr<AircraftPlant> plant = AircraftPlant::Create(plane, s, surfaces, 0.8, options);
+  ASSERT_TRUE(plant.ok()) << plant.status();
+  plant->Step({surfaces.aileron, surfaces.elevator, surfaces.rudder, 0.8}, wind);
+  const aircraft::RigidBodyRates d =
+      aircraft::AircraftDerivatives(plane, aircraft::Isa(kH), s, wind, 0.8, surfaces, 0.0);
+  const double dt = options.dt;
+  EXPECT_LT((plant->velocity_b() - (s.velocity_b + dt * d.velocity_dot_b)).norm(), 1e-10);
+  EXPECT_LT((plant->omega_b() - (s.omega_b + dt * d.omega_dot_b)).norm(), 1e-12);
+  EXPECT_LT((plant->position_o() - (s.position_o + dt * d.position_dot_o)).norm(), 1e-9);
+  const aircraft::EulerAngles e = plant->Euler();
+  EXPECT_NEAR(e.phi, s.phi + dt * d.phi_dot, 1e-7);  // both first order: O(dt^2) apart
+  EXPECT_NEAR(e.theta, s.theta + dt * d.theta_dot, 1e-7);
+  EXPECT_NEAR(e.psi, s.psi + dt * d.psi_dot, 1e-7);
 }
 
 TEST(AircraftPlantTest, RejectsBadOptions) {
