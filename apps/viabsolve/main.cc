@@ -3,9 +3,11 @@
 //   viabsolve SPEC.json -o KERNEL.h5 [--resume [CHECKPOINT]] [--threads N] [--quiet]
 //   viabsolve info KERNEL.h5 [--json]
 //   viabsolve slice KERNEL.h5 --x AXIS --y AXIS [--at AXIS=VALUE ...] -o SLICE.png
+//   viabsolve value KERNEL.h5 --at AXIS=VALUE ...   (every axis)
 //   viabsolve models
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -22,8 +24,8 @@
 #include "absl/strings/str_split.h"
 #include "apps/viabsolve/progress_bar.h"
 #include "plot/plot.h"
-#include "solver/kernel_io.h"
 #include "sim/reduced/reduced_model.h"
+#include "solver/kernel_io.h"
 #include "solver/models/examples.h"
 #include "solver/slice.h"
 #include "solver/solver.h"
@@ -233,6 +235,39 @@ int RunSlice(const std::string& path, const std::string& x_axis, const std::stri
   return 0;
 }
 
+// V at one state; every axis must be given, so a typo cannot silently pick a default.
+int RunValue(const std::string& path, const std::vector<std::string>& at) {
+  absl::StatusOr<Kernel> k = ReadKernel(path);
+  if (!k.ok()) return Fail(k.status());
+  std::vector<double> x(k->grid.dims(), std::nan(""));
+  for (const std::string& item : at) {
+    std::vector<std::string> kv = absl::StrSplit(item, absl::MaxSplits('=', 1));
+    double value = 0;
+    if (kv.size() != 2 || !absl::SimpleAtod(kv[1], &value) || !std::isfinite(value)) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("--at '", item, "': expected AXIS=VALUE with a finite value")));
+    }
+    int axis = -1;
+    for (int i = 0; i < k->grid.dims(); ++i) {
+      if (k->grid.axis(i).name == kv[0]) axis = i;
+    }
+    if (axis < 0) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("--at '", item, "': the kernel has no axis '", kv[0], "'")));
+    }
+    x[axis] = value;
+  }
+  for (int i = 0; i < k->grid.dims(); ++i) {
+    if (std::isnan(x[i])) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          "--at: axis '", k->grid.axis(i).name, "' [", k->grid.axis(i).unit, "] not given")));
+    }
+  }
+  const double v = k->Value(x);
+  std::printf("V = %.6g (%s the kernel)\n", v, v <= 0 ? "inside" : "outside");
+  return 0;
+}
+
 int RunModels() {
   for (const std::string& name : ModelRegistry::Global().Names()) {
     const ModelEntry* e = ModelRegistry::Global().Find(name);
@@ -280,11 +315,18 @@ int main(int argc, char** argv) {
   slice->add_option("--at", at, "AXIS=VALUE for a fixed axis (default: its middle node)");
   slice->add_option("-o,--output", slice_out, "PNG file")->required();
 
+  CLI::App* value = app.add_subcommand("value", "the value function at one state");
+  std::string value_path;
+  std::vector<std::string> value_at;
+  value->add_option("kernel", value_path, "kernel file")->required();
+  value->add_option("--at", value_at, "AXIS=VALUE, one per axis, in the axis' unit")->required();
+
   CLI::App* models = app.add_subcommand("models", "list the registered models");
 
   CLI11_PARSE(app, argc, argv);
   if (info->parsed()) return viab::RunInfo(info_path, info_json);
   if (slice->parsed()) return viab::RunSlice(slice_path, x_axis, y_axis, at, slice_out);
+  if (value->parsed()) return viab::RunValue(value_path, value_at);
   if (models->parsed()) return viab::RunModels();
   if (spec.empty() || out.empty()) {
     std::fprintf(stderr, "viabsolve: error: give SPEC.json and -o KERNEL.h5 (see --help)\n");

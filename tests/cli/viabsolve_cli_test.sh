@@ -51,6 +51,13 @@ check "truncated kernel refused" test $? -ne 0
 check "truncated kernel named" contains "$tmp/trunc.err" "trunc.h5"
 "$bin" slice "$tmp/di.h5" --x x --y nope -o "$tmp/s.png" 2>"$tmp/slice.err"
 check "slice names a bad axis" contains "$tmp/slice.err" "no axis 'nope'"
+# The double integrator's kernel: the origin is inside, (0.9, 0.9) cannot stop before x = 1.
+"$bin" value "$tmp/di.h5" --at x=0 --at y=0 >"$tmp/value.out"
+check "value inside at the origin" contains "$tmp/value.out" "inside the kernel"
+"$bin" value "$tmp/di.h5" --at x=0.9 --at y=0.9 >"$tmp/value2.out"
+check "value outside at (0.9, 0.9)" contains "$tmp/value2.out" "outside the kernel"
+"$bin" value "$tmp/di.h5" --at x=0 2>"$tmp/value.err"
+check "value names a missing axis" contains "$tmp/value.err" "axis 'y' \\[m/s\\] not given"
 
 # SIGINT writes a checkpoint; --resume finishes; the kernel agrees with an uninterrupted run.
 cat >"$tmp/big.json" <<'JSON'
