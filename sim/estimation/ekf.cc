@@ -214,7 +214,9 @@ absl::StatusOr<EkfUpdateResult> Ekf::Update(const Eigen::Matrix<double, M, 1>& n
   }
   EkfUpdateResult result;
   result.dimension = M;
-  result.nis = nu.dot(llt.solve(nu));
+  const Eigen::Matrix<double, M, 1> white = llt.matrixL().solve(nu);
+  result.whitened.template head<M>() = white;
+  result.nis = white.squaredNorm();
   if (gate > 0.0 && result.nis > gate) {
     result.accepted = false;
     return result;

@@ -107,8 +107,11 @@ struct NavigationEstimate {
 
 // Result of one measurement update.
 struct EkfUpdateResult {
-  double nis = 0.0;      // normalised innovation squared, nu' S^-1 nu
-  int dimension = 0;     // measurement dimension (its expected NIS)
+  double nis = 0.0;   // normalised innovation squared, nu' S^-1 nu
+  int dimension = 0;  // measurement dimension (its expected NIS)
+  // L^-1 nu for S = L L' (first `dimension` entries): independent N(0, 1) components, white in
+  // time, when the filter is consistent; its squared norm is the NIS.
+  Eigen::Matrix<double, 6, 1> whitened = Eigen::Matrix<double, 6, 1>::Zero();
   bool accepted = true;  // false: rejected by the gate, the state is unchanged
 };
 

@@ -35,7 +35,8 @@ struct RunSummary {
   double alpha_k = 0, beta_k = 0, mu_k = 0, gamma_k = 0, chi_k = 0, omega = 0;
   double nees_sum = 0;
   int nees_count = 0;
-  std::vector<double> nees;  // per IMU step
+  std::vector<double> nees;                               // per IMU step
+  std::vector<Eigen::Matrix<double, 6, 1>> gps_whitened;  // per GPS update
   double gps_nis_sum = 0, baro_nis_sum = 0;
   int gps_count = 0, baro_count = 0;
 };
@@ -79,6 +80,7 @@ RunSummary RunFlight(std::uint64_t seed, double settle, const SensorConfig& sens
       absl::StatusOr<EkfUpdateResult> u = ekf->UpdateGps(out.gps);
       EXPECT_TRUE(u.ok()) << u.status();
       r.gps_nis_sum += u->nis;
+      r.gps_whitened.push_back(u->whitened);
       ++r.gps_count;
     }
     if (out.baro_new) {
@@ -200,6 +202,8 @@ TEST(EkfTest, NeesAndNisConsistentOverMonteCarlo) {
   int nees_n = 0, gps_n = 0, baro_n = 0;
   std::vector<double> nees_at(Flight().size(), 0.0);
   RunSummary worst;
+  Eigen::Matrix<double, 6, 1> lag1 = Eigen::Matrix<double, 6, 1>::Zero(), sq = lag1;
+  int lag_n = 0;
   for (int run = 0; run < kRuns; ++run) {
     const RunSummary r = RunFlight(100 + run, 5.0, SensorConfig{}, EkfInitialSigmas{});
     for (auto [w, x] : {std::pair{&worst.position, r.position},
@@ -215,6 +219,12 @@ TEST(EkfTest, NeesAndNisConsistentOverMonteCarlo) {
                         {&worst.chi_k, r.chi_k},
                         {&worst.omega, r.omega}}) {
       *w = std::max(*w, x);
+    }
+    // Lag-1 products of the whitened GPS innovations (0.1 s apart), per component.
+    for (std::size_t i = 1; i < r.gps_whitened.size(); ++i) {
+      lag1 += r.gps_whitened[i].cwiseProduct(r.gps_whitened[i - 1]);
+      sq += r.gps_whitened[i].cwiseAbs2();
+      ++lag_n;
     }
     nees_sum += r.nees_sum;
     nees_n += r.nees_count;
@@ -241,6 +251,12 @@ TEST(EkfTest, NeesAndNisConsistentOverMonteCarlo) {
   EXPECT_NEAR(gps, 6.0, 0.3);
   EXPECT_NEAR(baro, 1.0, 0.06);
   EXPECT_GT(inside, 0.8);
+  // Innovations white: the lag-1 autocorrelation of each whitened GPS innovation component is
+  // within 4 / sqrt(n) of 0 (n = 11988 pairs: 0.037).
+  const Eigen::Matrix<double, 6, 1> rho = lag1.cwiseQuotient(sq);
+  std::printf("GPS innovation lag-1 autocorrelation: %.3f %.3f %.3f %.3f %.3f %.3f (n %d)\n",
+              rho[0], rho[1], rho[2], rho[3], rho[4], rho[5], lag_n);
+  for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(rho[i]), 4.0 / std::sqrt(lag_n)) << i;
 }
 
 TEST(EkfTest, GateRejectsGpsOutlier) {
