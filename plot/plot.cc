@@ -355,8 +355,21 @@ void DrawAxes(cairo_t* cr, const Style& st, const Frame& f, const Scale& xs, con
            0);
   DrawText(cr, y_label, label_left, 0.5 * (f.top + f.bottom), 0.5, 0, -kPi / 2);
 
-  SetFont(cr, 1.25 * st.font, /*bold=*/true);
-  DrawText(cr, title, center_x, title_top, 0.5, 0);
+  // A long title (a slice names every fixed axis) shrinks to the canvas rather than being
+  // cut at its edges, and shifts inwards when centring would push it over one.
+  double size = 1.25 * st.font;
+  SetFont(cr, size, /*bold=*/true);
+  const double canvas = cairo_image_surface_get_width(cairo_get_target(cr));
+  const double room = canvas - 2 * st.pad;
+  double width = TextWidth(cr, title);
+  if (width > room && width > 0) {
+    size *= room / width;
+    SetFont(cr, size, /*bold=*/true);
+    width = TextWidth(cr, title);
+  }
+  const double center = std::clamp(center_x, st.pad + 0.5 * width,
+                                   std::max(st.pad + 0.5 * width, canvas - st.pad - 0.5 * width));
+  DrawText(cr, title, center, title_top, 0.5, 0);
 }
 
 // ---------------------------------------------------------------------------------------
