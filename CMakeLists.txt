@@ -35,6 +35,9 @@ add_subdirectory(sim)
 
 add_subdirectory(plot)
 add_subdirectory(apps/viabsolve)
+add_subdirectory(apps/viabsim)
+add_subdirectory(server)
+add_subdirectory(client)
 
 if(VIAB_BUILD_TESTS)
   enable_testing()

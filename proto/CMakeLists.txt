@@ -1,6 +1,10 @@
-# The API: Protobuf messages (and later gRPC services) of package viab.v1. The only
-# contract between processes.
+# The API: Protobuf messages and gRPC services of package viab.v1. The only contract between
+# processes. viab_proto (messages only) is what the solver links; viab_grpc_proto adds the
+# gRPC stubs of the services, for the server and its clients only, so the solver never links
+# gRPC.
 set(VIAB_PROTOS viab/v1/problem.proto)
+set(VIAB_GRPC_PROTOS viab/v1/kernel_service.proto viab/v1/solve_service.proto
+                     grpc/health/v1/health.proto)
 
 set(generated)
 foreach(proto ${VIAB_PROTOS})
@@ -20,3 +24,26 @@ endforeach()
 add_library(viab_proto ${generated})
 target_include_directories(viab_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(viab_proto PUBLIC protobuf::libprotobuf)
+
+# gRPC services: messages (--cpp_out) and stubs (grpc_cpp_plugin) of each service file.
+find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+
+set(grpc_generated)
+foreach(proto ${VIAB_GRPC_PROTOS})
+  get_filename_component(stem ${proto} NAME_WE)
+  get_filename_component(dir ${proto} DIRECTORY)
+  set(base ${CMAKE_CURRENT_BINARY_DIR}/${dir}/${stem})
+  add_custom_command(
+    OUTPUT ${base}.pb.cc ${base}.pb.h ${base}.grpc.pb.cc ${base}.grpc.pb.h
+    COMMAND protobuf::protoc --cpp_out=${CMAKE_CURRENT_BINARY_DIR}
+            --grpc_out=${CMAKE_CURRENT_BINARY_DIR} --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+            -I ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${proto}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${proto} protobuf::protoc
+    COMMENT "protoc + grpc ${proto}")
+  list(APPEND grpc_generated ${base}.pb.cc ${base}.grpc.pb.cc)
+endforeach()
+
+add_library(viab_grpc_proto ${grpc_generated})
+target_include_directories(viab_grpc_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(viab_grpc_proto PUBLIC viab_proto protobuf::libprotobuf gRPC::grpc++)

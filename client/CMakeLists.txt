@@ -1,0 +1,1 @@
+# viab_client and viabctl (coming).

@@ -1,0 +1,18 @@
+# viabd, the kernel service: kernel store, job database (SQLite), solve workers, gRPC.
+find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+
+add_library(viab_server
+  kernel_store.cc
+  job_store.cc
+  solve_manager.cc
+  services.cc
+  server.cc)
+target_include_directories(viab_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(viab_server
+  PUBLIC viab_solver viab_grpc_proto gRPC::grpc++ absl::status absl::statusor
+  PRIVATE gRPC::grpc++_reflection SQLite::SQLite3 absl::strings viab_warnings viab_optimise)
+
+add_executable(viabd main.cc)
+target_link_libraries(viabd PRIVATE viab_server viab_reduced_model CLI11::CLI11 absl::strings
+                                    viab_warnings)

@@ -1,0 +1,46 @@
+// Persistent job records: an embedded SQLite database (STORE/.jobs/jobs.db) in WAL mode
+// with synchronous=FULL, so a row written before a crash (kill -9, power) is there after it.
+// The solve manager keeps the live progress in memory and writes a row on every state
+// change and checkpoint; the database is what a restart trusts.
+#ifndef VIAB_SERVER_JOB_STORE_H_
+#define VIAB_SERVER_JOB_STORE_H_
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "viab/v1/solve_service.pb.h"
+
+struct sqlite3;
+
+namespace viab::server {
+
+struct JobRecord {
+  v1::Job job;                  // id, name, state, progress, error, spec, timestamps, restarts
+  std::string checkpoint_path;  // empty: no checkpoint yet
+};
+
+class JobStore {
+ public:
+  static absl::StatusOr<std::unique_ptr<JobStore>> Open(const std::string& path);
+  ~JobStore();
+
+  // Assigns job.id (the row id) and stores the row.
+  absl::Status Insert(JobRecord& record);
+  absl::Status Update(const JobRecord& record);
+  absl::StatusOr<std::vector<JobRecord>> List();
+
+ private:
+  explicit JobStore(sqlite3* db) : db_(db) {}
+  absl::Status Exec(const char* sql);
+
+  std::mutex mu_;  // one connection, used by several threads
+  sqlite3* db_;
+};
+
+}  // namespace viab::server
+
+#endif  // VIAB_SERVER_JOB_STORE_H_

@@ -1,0 +1,153 @@
+#include "server/kernel_store.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include "absl/strings/str_cat.h"
+#include "solver/kernel_io.h"
+
+namespace viab::server {
+
+namespace fs = std::filesystem;
+
+absl::Status ValidateKernelName(const std::string& name) {
+  if (name.empty()) return absl::InvalidArgumentError("name: required");
+  if (name.size() > 128) return absl::InvalidArgumentError("name: longer than 128 characters");
+  if (name[0] == '.') return absl::InvalidArgumentError("name: must not start with '.'");
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("name '", name, "': only letters, digits, '_', '-' and '.' are allowed"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
+                                                                   const std::string& path,
+                                                                   const ModelRegistry& registry) {
+  absl::StatusOr<Kernel> kernel = ReadKernel(path);
+  if (!kernel.ok()) return kernel.status();
+  auto loaded = std::make_shared<LoadedKernel>();
+  loaded->name = name;
+  loaded->path = path;
+  std::error_code ec;
+  loaded->file_bytes = fs::file_size(path, ec);
+  if (ec) loaded->file_bytes = 0;
+  absl::StatusOr<std::unique_ptr<Dynamics>> model =
+      registry.Create(kernel->model, kernel->parameters);
+  if (!model.ok()) {
+    return absl::Status(model.status().code(),
+                        absl::StrCat(path, ": model: ", model.status().message()));
+  }
+  if (static_cast<int>((*model)->states().size()) != kernel->grid.dims()) {
+    return absl::DataLossError(absl::StrCat(path, ": model ", kernel->model, " has ",
+                                            (*model)->states().size(), " states, the grid ",
+                                            kernel->grid.dims()));
+  }
+  loaded->model = *std::move(model);
+  if (!kernel->values.empty()) {
+    auto [lo, hi] = std::minmax_element(kernel->values.begin(), kernel->values.end());
+    loaded->value_min = *lo;
+    loaded->value_max = *hi;
+  }
+  loaded->kernel = *std::move(kernel);
+  return std::shared_ptr<const LoadedKernel>(std::move(loaded));
+}
+
+std::string KernelStore::PathOf(const std::string& name) const {
+  return (fs::path(dir_) / (name + ".h5")).string();
+}
+
+absl::StatusOr<int> KernelStore::LoadAll() {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) return absl::InternalError(absl::StrCat("--store ", dir_, ": ", ec.message()));
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
+    const fs::path& p = e.path();
+    if (e.is_regular_file() && p.extension() == ".h5" && p.filename().string()[0] != '.') {
+      files.push_back(p);
+    }
+  }
+  if (ec) return absl::InternalError(absl::StrCat("--store ", dir_, ": ", ec.message()));
+  std::sort(files.begin(), files.end());
+  int loaded = 0;
+  for (const fs::path& p : files) {
+    const std::string name = p.stem().string();
+    if (!ValidateKernelName(name).ok()) {
+      std::fprintf(stderr, "viabd: skipping %s: not a valid kernel name\n", p.c_str());
+      continue;
+    }
+    absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string());
+    if (!k.ok()) {
+      std::fprintf(stderr, "viabd: skipping %s: %s\n", p.c_str(),
+                   std::string(k.status().message()).c_str());
+      continue;
+    }
+    Swap(name, *std::move(k));
+    ++loaded;
+  }
+  return loaded;
+}
+
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Get(
+    const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = kernels_.find(name);
+  if (it == kernels_.end())
+    return absl::NotFoundError(absl::StrCat("kernel '", name, "': not found"));
+  return it->second;
+}
+
+std::vector<std::shared_ptr<const LoadedKernel>> KernelStore::List() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::shared_ptr<const LoadedKernel>> out;
+  out.reserve(kernels_.size());
+  for (const auto& [name, k] : kernels_) out.push_back(k);
+  return out;
+}
+
+void KernelStore::Swap(const std::string& name, std::shared_ptr<const LoadedKernel> k) {
+  std::shared_ptr<const LoadedKernel> old;  // released after the lock: its free can be slow
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::shared_ptr<const LoadedKernel>& slot = kernels_[name];
+    old = std::move(slot);
+    slot = std::move(k);
+  }
+}
+
+absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
+  if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  const std::string path = PathOf(name);
+  if (absl::Status s = WriteKernel(kernel, path); !s.ok()) return s;
+  // Loading back what was written verifies the file and builds the handle the same way a
+  // restart would.
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, path);
+  if (!k.ok()) return k.status();
+  Swap(name, *std::move(k));
+  return absl::OkStatus();
+}
+
+absl::Status KernelStore::Delete(const std::string& name) {
+  std::shared_ptr<const LoadedKernel> old;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = kernels_.find(name);
+    if (it == kernels_.end()) {
+      return absl::NotFoundError(absl::StrCat("kernel '", name, "': not found"));
+    }
+    old = std::move(it->second);
+    kernels_.erase(it);
+  }
+  std::error_code ec;
+  fs::remove(old->path, ec);
+  if (ec) return absl::InternalError(absl::StrCat(old->path, ": ", ec.message()));
+  return absl::OkStatus();
+}
+
+}  // namespace viab::server

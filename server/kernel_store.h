@@ -1,0 +1,73 @@
+// The kernel store: a directory of kernel files (STORE/NAME.h5) and, in memory, one
+// immutable loaded kernel per file. Queries take a std::shared_ptr<const LoadedKernel>
+// under a short mutex and then work without any lock, so a query never waits on a load, a
+// solve or a delete: replacing or deleting a kernel swaps the handle, and calls already
+// holding the old one finish on it (TensorFlow Serving's source / loader / manager split).
+#ifndef VIAB_SERVER_KERNEL_STORE_H_
+#define VIAB_SERVER_KERNEL_STORE_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "solver/dynamics.h"
+#include "solver/kernel.h"
+
+namespace viab::server {
+
+// A kernel with what every query needs next to it: the model rebuilt from the registry with
+// the kernel's own parameters (the feedback must use the dynamics it was solved for).
+struct LoadedKernel {
+  std::string name;  // store name: the file name without ".h5"
+  std::string path;
+  uint64_t file_bytes = 0;
+  float value_min = 0, value_max = 0;
+  Kernel kernel;
+  std::unique_ptr<Dynamics> model;
+};
+
+// Store names double as file names: [A-Za-z0-9_.-], 1..128 characters, no leading dot (the
+// dot files are the server's own: .jobs/, temporaries).
+absl::Status ValidateKernelName(const std::string& name);
+
+// The loader: reads and verifies a kernel file and builds its model.
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(
+    const std::string& name, const std::string& path,
+    const ModelRegistry& registry = ModelRegistry::Global());
+
+class KernelStore {
+ public:
+  explicit KernelStore(std::string dir) : dir_(std::move(dir)) {}
+
+  const std::string& dir() const { return dir_; }
+  std::string PathOf(const std::string& name) const;
+
+  // The source: loads every STORE/*.h5. A file that does not load is logged and skipped, so
+  // one corrupt kernel does not take the others down. Returns the number loaded.
+  absl::StatusOr<int> LoadAll();
+
+  // NOT_FOUND naming the kernel when absent.
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> Get(const std::string& name) const;
+  std::vector<std::shared_ptr<const LoadedKernel>> List() const;
+
+  // Writes the kernel atomically to STORE/NAME.h5, loads it and swaps it in: queryable at
+  // once, and a reader of the file never sees half of it.
+  absl::Status Put(const std::string& name, const Kernel& kernel);
+  absl::Status Delete(const std::string& name);
+
+ private:
+  void Swap(const std::string& name, std::shared_ptr<const LoadedKernel> k);
+
+  const std::string dir_;
+  mutable std::mutex mu_;  // guards kernels_ only; held for a map operation, never for I/O
+  std::map<std::string, std::shared_ptr<const LoadedKernel>> kernels_;
+};
+
+}  // namespace viab::server
+
+#endif  // VIAB_SERVER_KERNEL_STORE_H_

@@ -1,0 +1,100 @@
+#include "server/server.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
+#include "grpcpp/security/server_credentials.h"
+#include "grpcpp/server_builder.h"
+
+namespace viab::server {
+
+namespace {
+
+absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": cannot open"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
+  }
+  if (options.max_batch < 1) return absl::InvalidArgumentError("--max-batch: must be >= 1");
+  std::unique_ptr<Server> s(new Server());
+  s->kernels_ = std::make_unique<KernelStore>(options.store);
+  absl::StatusOr<int> loaded = s->kernels_->LoadAll();
+  if (!loaded.ok()) return loaded.status();
+  s->kernels_loaded_ = *loaded;
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(options.store) / ".jobs", ec);
+  if (ec) return absl::InternalError(absl::StrCat(options.store, "/.jobs: ", ec.message()));
+  absl::StatusOr<std::unique_ptr<JobStore>> jobs =
+      JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string());
+  if (!jobs.ok()) return jobs.status();
+  s->jobs_ = *std::move(jobs);
+  SolveOptions so;
+  so.workers = options.workers;
+  so.threads = options.threads;
+  so.checkpoint_seconds = options.checkpoint_seconds;
+  s->manager_ = std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so);
+  if (absl::Status st = s->manager_->Recover(); !st.ok()) return st;
+
+  s->auth_ = std::make_unique<Authorizer>(options.token);
+  s->kernel_service_ =
+      std::make_unique<KernelServiceImpl>(s->kernels_.get(), s->auth_.get(), options.max_batch);
+  s->solve_service_ =
+      std::make_unique<SolveServiceImpl>(s->manager_.get(), s->auth_.get(), &s->stopping_);
+  s->health_service_ = std::make_unique<HealthServiceImpl>(&s->stopping_);
+
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  if (!options.tls_cert.empty()) {
+    absl::StatusOr<std::string> cert = ReadPem(options.tls_cert, "--tls-cert");
+    if (!cert.ok()) return cert.status();
+    absl::StatusOr<std::string> key = ReadPem(options.tls_key, "--tls-key");
+    if (!key.ok()) return key.status();
+    grpc::SslServerCredentialsOptions ssl;
+    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    creds = grpc::SslServerCredentials(ssl);
+  } else {
+    creds = grpc::InsecureServerCredentials();
+  }
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, creds, &s->port_);
+  builder.SetMaxReceiveMessageSize(64 << 20);
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterService(s->kernel_service_.get());
+  builder.RegisterService(s->solve_service_.get());
+  // Our own grpc.health.v1.Health rather than grpc::EnableDefaultHealthCheckService: the
+  // default one carries no descriptor that reflection could describe (docs/server.md).
+  builder.RegisterService(s->health_service_.get());
+  s->server_ = builder.BuildAndStart();
+  if (!s->server_ || s->port_ == 0) {
+    return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen"));
+  }
+  s->manager_->Start();
+  return s;
+}
+
+void Server::Shutdown(std::chrono::milliseconds grace) {
+  if (shut_down_) return;
+  shut_down_ = true;
+  stopping_.store(true);
+  // Jobs first: each stops after its current sweep and writes a checkpoint while the server
+  // still answers queries.
+  manager_->Shutdown();
+  server_->Shutdown(std::chrono::system_clock::now() + grace);
+  server_->Wait();
+}
+
+Server::~Server() { Shutdown(std::chrono::milliseconds(0)); }
+
+}  // namespace viab::server

@@ -1,0 +1,62 @@
+// viabd as a library: the kernel store, the job database, the solve workers and the gRPC
+// server wired together, so that tests and benchmarks can run a server in-process and
+// main() stays a flag parser.
+#ifndef VIAB_SERVER_SERVER_H_
+#define VIAB_SERVER_SERVER_H_
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "grpcpp/server.h"
+#include "server/job_store.h"
+#include "server/kernel_store.h"
+#include "server/services.h"
+#include "server/solve_manager.h"
+
+namespace viab::server {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // port 0: any free port (see Server::port)
+  std::string store = "kernels";
+  int workers = 1;
+  int threads = 0;
+  double checkpoint_seconds = 30;
+  int max_batch = 4096;
+  std::string token;              // empty: no authentication
+  std::string tls_cert, tls_key;  // PEM files; both or neither
+};
+
+class Server {
+ public:
+  static absl::StatusOr<std::unique_ptr<Server>> Start(const ServerOptions& options);
+  ~Server();
+
+  int port() const { return port_; }
+  int kernels_loaded() const { return kernels_loaded_; }
+  // Health turns NOT_SERVING, running jobs checkpoint (they resume on the next start), and
+  // calls in flight get until `grace` to finish before they are cancelled.
+  void Shutdown(std::chrono::milliseconds grace);
+
+ private:
+  Server() = default;
+
+  std::atomic<bool> stopping_{false};
+  std::unique_ptr<KernelStore> kernels_;
+  std::unique_ptr<JobStore> jobs_;
+  std::unique_ptr<SolveManager> manager_;
+  std::unique_ptr<Authorizer> auth_;
+  std::unique_ptr<KernelServiceImpl> kernel_service_;
+  std::unique_ptr<SolveServiceImpl> solve_service_;
+  std::unique_ptr<HealthServiceImpl> health_service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  int kernels_loaded_ = 0;
+  bool shut_down_ = false;
+};
+
+}  // namespace viab::server
+
+#endif  // VIAB_SERVER_SERVER_H_

@@ -1,0 +1,495 @@
+#include "server/services.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "solver/slice.h"
+
+namespace viab::server {
+
+namespace {
+
+// Items between two looks at the call's cancellation flag in a batch loop.
+constexpr int kCancelCheckEvery = 64;
+// Candidate combinations (u times v) one feedback query may ask for.
+constexpr int64_t kMaxCombinations = int64_t{1} << 20;
+
+grpc::Status Stopped(const grpc::ServerContext* context) {
+  if (context->deadline() <= std::chrono::system_clock::now()) {
+    return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline exceeded");
+  }
+  return grpc::Status(grpc::StatusCode::CANCELLED, "call cancelled");
+}
+
+absl::Status CheckState(const v1::State& s, int dims, const std::string& field,
+                        const std::string& kernel) {
+  if (s.x_size() != dims) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".x: kernel '", kernel, "' has ", dims, " states, got ", s.x_size()));
+  }
+  for (int j = 0; j < dims; ++j) {
+    if (!std::isfinite(s.x(j))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".x[", j, "]: must be finite, got ", s.x(j)));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// A query's candidate set, or nullopt for the kernel's own.
+absl::StatusOr<std::optional<CandidateSet>> ReadCandidates(
+    const google::protobuf::RepeatedPtrField<v1::CandidateValues>& given,
+    const std::vector<Variable>& vars, const std::string& field) {
+  if (given.empty()) return std::optional<CandidateSet>();
+  if (given.size() != static_cast<int>(vars.size())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": the model has ", vars.size(), " components, got ", given.size()));
+  }
+  std::vector<std::vector<double>> values;
+  int64_t combos = 1;
+  for (int j = 0; j < given.size(); ++j) {
+    const v1::CandidateValues& c = given[j];
+    const std::string f = absl::StrCat(field, "[", j, "]");
+    if (!c.name().empty() && c.name() != vars[j].name) {
+      return absl::InvalidArgumentError(absl::StrCat(f, ".name: component ", j, " is '",
+                                                     vars[j].name, "', got '", c.name(), "'"));
+    }
+    if (!c.unit().empty() && c.unit() != vars[j].unit) {
+      return absl::InvalidArgumentError(absl::StrCat(f, ".unit: must be the model's unit '",
+                                                     vars[j].unit, "', got '", c.unit(), "'"));
+    }
+    if (c.values().empty()) return absl::InvalidArgumentError(absl::StrCat(f, ".values: empty"));
+    for (int k = 0; k < c.values_size(); ++k) {
+      if (!std::isfinite(c.values(k))) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(f, ".values[", k, "]: must be finite, got ", c.values(k)));
+      }
+    }
+    combos *= c.values_size();
+    if (combos > kMaxCombinations) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": more than ", kMaxCombinations, " combinations"));
+    }
+    values.emplace_back(c.values().begin(), c.values().end());
+  }
+  return std::optional<CandidateSet>(CandidateSet(std::move(values)));
+}
+
+void FillCandidates(const std::vector<Variable>& vars, const CandidateSet& set,
+                    google::protobuf::RepeatedPtrField<v1::CandidateValues>* out) {
+  for (int j = 0; j < set.components(); ++j) {
+    v1::CandidateValues* c = out->Add();
+    if (j < static_cast<int>(vars.size())) {
+      c->set_name(vars[j].name);
+      c->set_unit(vars[j].unit);
+    }
+    for (double v : set.values(j)) c->add_values(v);
+  }
+}
+
+v1::Boundary ToProto(Boundary b) {
+  switch (b) {
+    case Boundary::kPeriodic:
+      return v1::PERIODIC;
+    case Boundary::kExtrapolate:
+      return v1::EXTRAPOLATE;
+    case Boundary::kNotViable:
+      break;
+  }
+  return v1::NOT_VIABLE;
+}
+
+absl::Status CheckBatch(int size, int max_batch, const char* field) {
+  if (size == 0) return absl::InvalidArgumentError(absl::StrCat(field, ": empty batch"));
+  if (size > max_batch) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": batch of ", size, " is over the limit of ", max_batch));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> Lookup(const KernelStore& store,
+                                                           const std::string& name,
+                                                           const char* field) {
+  if (name.empty()) return absl::InvalidArgumentError(absl::StrCat(field, ": required"));
+  return store.Get(name);
+}
+
+}  // namespace
+
+grpc::Status ToGrpc(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(static_cast<int>(status.code())),
+                      std::string(status.message()));
+}
+
+grpc::Status Authorizer::Check(const grpc::ServerContext* context) const {
+  if (token_.empty()) return grpc::Status::OK;
+  const auto& md = context->client_metadata();
+  auto it = md.find("authorization");
+  if (it == md.end()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "this call needs 'authorization: Bearer TOKEN' metadata");
+  }
+  const std::string given(it->second.data(), it->second.size());
+  const std::string expected = "Bearer " + token_;
+  // Constant-time comparison: the time taken must not tell how much of the token matched.
+  unsigned char diff = given.size() == expected.size() ? 0 : 1;
+  for (size_t i = 0; i < given.size() && i < expected.size(); ++i) diff |= given[i] ^ expected[i];
+  if (diff != 0) return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "invalid bearer token");
+  return grpc::Status::OK;
+}
+
+// KernelService.
+
+grpc::Status KernelServiceImpl::ListKernels(grpc::ServerContext*, const v1::ListKernelsRequest*,
+                                            v1::ListKernelsResponse* response) {
+  for (const auto& k : store_->List()) {
+    v1::KernelSummary* s = response->add_kernels();
+    s->set_name(k->name);
+    s->set_model(k->kernel.model);
+    s->set_dims(k->kernel.grid.dims());
+    s->set_nodes(k->kernel.grid.size());
+    s->set_kernel_fraction(k->kernel.stats.kernel_fraction);
+    s->set_file_bytes(k->file_bytes);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKernelRequest* request,
+                                          v1::KernelInfo* info) {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk = Lookup(*store_, request->name(), "name");
+  if (!lk.ok()) return ToGrpc(lk.status());
+  const LoadedKernel& l = **lk;
+  const Kernel& k = l.kernel;
+  info->set_name(l.name);
+  info->set_title(k.name);
+  info->set_model(k.model);
+  for (const auto& [name, value] : k.parameters) (*info->mutable_parameters())[name] = value;
+  for (const GridAxis& a : k.grid.axes()) {
+    v1::AxisInfo* ai = info->add_axes();
+    ai->set_name(a.name);
+    ai->set_unit(a.unit);
+    ai->set_lower(a.lower);
+    ai->set_upper(a.upper);
+    ai->set_nodes(a.nodes);
+    ai->set_boundary(ToProto(a.boundary));
+  }
+  FillCandidates(k.control_variables, k.controls, info->mutable_controls());
+  FillCandidates(k.disturbance_variables, k.disturbances, info->mutable_disturbances());
+  info->set_spec_json(k.spec_json);
+  v1::SolverStats* s = info->mutable_stats();
+  s->set_scheme(k.stats.scheme);
+  s->set_time_step(k.stats.time_step);
+  s->set_description(k.stats.description);
+  s->set_stop_reason(k.stats.stop_reason);
+  s->set_threads(k.stats.threads);
+  s->set_iterations(k.stats.iterations);
+  s->set_setup_seconds(k.stats.setup_seconds);
+  s->set_wall_seconds(k.stats.wall_seconds);
+  s->set_delta_min_s(k.stats.delta_min);
+  s->set_delta_max_s(k.stats.delta_max);
+  s->set_horizon_s(k.stats.horizon);
+  s->set_tolerance(k.stats.tolerance);
+  s->set_residual(k.stats.residual);
+  s->set_kernel_nodes(k.stats.kernel_nodes);
+  s->set_kernel_fraction(k.stats.kernel_fraction);
+  info->set_complete(k.complete);
+  info->set_nodes(k.grid.size());
+  info->set_file_bytes(l.file_bytes);
+  info->set_value_min(l.value_min);
+  info->set_value_max(l.value_max);
+  return grpc::Status::OK;
+}
+
+grpc::Status KernelServiceImpl::DeleteKernel(grpc::ServerContext* context,
+                                             const v1::DeleteKernelRequest* request,
+                                             v1::DeleteKernelResponse*) {
+  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
+  if (request->name().empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name: required");
+  }
+  return ToGrpc(store_->Delete(request->name()));
+}
+
+grpc::Status KernelServiceImpl::Value(grpc::ServerContext* context, const v1::ValueRequest* request,
+                                      v1::ValueResponse* response) {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
+      Lookup(*store_, request->kernel(), "kernel");
+  if (!lk.ok()) return ToGrpc(lk.status());
+  if (absl::Status s = CheckBatch(request->states_size(), max_batch_, "states"); !s.ok()) {
+    return ToGrpc(s);
+  }
+  const Kernel& k = (*lk)->kernel;
+  const int dims = k.grid.dims();
+  // Validate the whole batch first: a bad state fails the call before any work.
+  for (int i = 0; i < request->states_size(); ++i) {
+    absl::Status s =
+        CheckState(request->states(i), dims, absl::StrCat("states[", i, "]"), request->kernel());
+    if (!s.ok()) return ToGrpc(s);
+  }
+  response->mutable_values()->Reserve(request->states_size());
+  for (int i = 0; i < request->states_size(); ++i) {
+    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && context->IsCancelled()) {
+      return Stopped(context);
+    }
+    response->add_values(k.Value(request->states(i).x()));
+  }
+  return grpc::Status::OK;
+}
+
+absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
+                                           const v1::FeedbackRequest& request,
+                                           v1::FeedbackResponse* response) const {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
+      Lookup(*store_, request.kernel(), "kernel");
+  if (!lk.ok()) return lk.status();
+  if (absl::Status s = CheckBatch(request.queries_size(), max_batch_, "queries"); !s.ok()) {
+    return s;
+  }
+  const LoadedKernel& l = **lk;
+  const int dims = l.kernel.grid.dims();
+  response->set_tag(request.tag());
+  for (int i = 0; i < request.queries_size(); ++i) {
+    const v1::FeedbackQuery& q = request.queries(i);
+    const std::string field = absl::StrCat("queries[", i, "]");
+    if (absl::Status s = CheckState(q.state(), dims, field + ".state", request.kernel()); !s.ok()) {
+      return s;
+    }
+    if (!(q.tau() > 0) || !std::isfinite(q.tau())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".tau: must be a finite number > 0 (s), got ", q.tau()));
+    }
+  }
+  for (int i = 0; i < request.queries_size(); ++i) {
+    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && context && context->IsCancelled()) {
+      return absl::CancelledError("call cancelled");
+    }
+    const v1::FeedbackQuery& q = request.queries(i);
+    const std::string field = absl::StrCat("queries[", i, "]");
+    absl::StatusOr<std::optional<CandidateSet>> u =
+        ReadCandidates(q.controls(), l.model->controls(), field + ".controls");
+    if (!u.ok()) return u.status();
+    absl::StatusOr<std::optional<CandidateSet>> v =
+        ReadCandidates(q.disturbances(), l.model->disturbances(), field + ".disturbances");
+    if (!v.ok()) return v.status();
+    absl::StatusOr<FeedbackResult> r = ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(),
+                                                       *u ? &**u : nullptr, *v ? &**v : nullptr);
+    if (!r.ok()) {
+      return absl::Status(r.status().code(), absl::StrCat(field, ": ", r.status().message()));
+    }
+    v1::FeedbackResult* out = response->add_results();
+    out->mutable_u()->Add(r->u.begin(), r->u.end());
+    out->mutable_v()->Add(r->v.begin(), r->v.end());
+    out->set_value(r->value);
+    out->set_minmax(r->minmax);
+    out->set_maxmin(r->maxmin);
+  }
+  return absl::OkStatus();
+}
+
+grpc::Status KernelServiceImpl::Feedback(grpc::ServerContext* context,
+                                         const v1::FeedbackRequest* request,
+                                         v1::FeedbackResponse* response) {
+  absl::Status s = DoFeedback(context, *request, response);
+  if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+  return ToGrpc(s);
+}
+
+grpc::Status KernelServiceImpl::FeedbackStream(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::FeedbackResponse, v1::FeedbackRequest>* stream) {
+  v1::FeedbackRequest request;
+  while (stream->Read(&request)) {
+    v1::FeedbackResponse response;
+    absl::Status s = DoFeedback(context, request, &response);
+    // A bad request ends the stream with its status: the client learns which field at fault,
+    // and the order of responses to requests stays one to one.
+    if (!s.ok()) {
+      if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+      return ToGrpc(s);
+    }
+    if (!stream->Write(response)) break;
+  }
+  if (context->IsCancelled()) return Stopped(context);
+  return grpc::Status::OK;
+}
+
+grpc::Status KernelServiceImpl::GetSlice(grpc::ServerContext*, const v1::GetSliceRequest* request,
+                                         v1::SliceResponse* response) {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
+      Lookup(*store_, request->kernel(), "kernel");
+  if (!lk.ok()) return ToGrpc(lk.status());
+  std::map<std::string, double> fixed;
+  for (const auto& [name, value] : request->at()) {
+    if (!std::isfinite(value)) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          absl::StrCat("at[", name, "]: must be finite"));
+    }
+    fixed[name] = value;
+  }
+  absl::StatusOr<Slice> slice =
+      ExtractSlice((*lk)->kernel, request->x_axis(), request->y_axis(), fixed);
+  if (!slice.ok()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, std::string(slice.status().message()));
+  }
+  const Grid& g = (*lk)->kernel.grid;
+  response->set_x_axis(g.axis(slice->x_axis).name);
+  response->set_y_axis(g.axis(slice->y_axis).name);
+  response->mutable_x()->Add(slice->x.begin(), slice->x.end());
+  response->mutable_y()->Add(slice->y.begin(), slice->y.end());
+  response->mutable_values()->Add(slice->values.begin(), slice->values.end());
+  response->mutable_fixed()->Add(slice->fixed.begin(), slice->fixed.end());
+  return grpc::Status::OK;
+}
+
+grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
+                                         const v1::DownloadRequest* request,
+                                         grpc::ServerWriter<v1::DownloadChunk>* writer) {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
+      Lookup(*store_, request->kernel(), "kernel");
+  if (!lk.ok()) return ToGrpc(lk.status());
+  uint32_t chunk = request->chunk_bytes() == 0 ? (1u << 20) : request->chunk_bytes();
+  if (chunk > (4u << 20)) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        absl::StrCat("chunk_bytes: at most ", 4u << 20, ", got ", chunk));
+  }
+  // The open file keeps its content even if the kernel is replaced (rename) or deleted
+  // (unlink) meanwhile, so a download is always one consistent file.
+  std::ifstream in((*lk)->path, std::ios::binary);
+  if (!in) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                        absl::StrCat("kernel '", request->kernel(), "': file is gone"));
+  }
+  in.seekg(0, std::ios::end);
+  const uint64_t total = static_cast<uint64_t>(in.tellg());
+  in.seekg(0);
+  std::string buffer(chunk, '\0');
+  uint64_t offset = 0;
+  while (offset < total) {
+    if (context->IsCancelled()) return Stopped(context);
+    const uint64_t n = std::min<uint64_t>(chunk, total - offset);
+    in.read(buffer.data(), static_cast<std::streamsize>(n));
+    if (static_cast<uint64_t>(in.gcount()) != n) {
+      return grpc::Status(grpc::StatusCode::DATA_LOSS,
+                          absl::StrCat((*lk)->path, ": short read at ", offset));
+    }
+    v1::DownloadChunk c;
+    c.set_offset(offset);
+    c.set_data(buffer.data(), n);
+    c.set_total_bytes(total);
+    if (!writer->Write(c)) return Stopped(context);
+    offset += n;
+  }
+  return grpc::Status::OK;
+}
+
+// SolveService.
+
+grpc::Status SolveServiceImpl::SubmitSolve(grpc::ServerContext* context,
+                                           const v1::SubmitSolveRequest* request, v1::Job* job) {
+  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
+  if (!request->has_spec()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: required");
+  }
+  absl::StatusOr<v1::Job> j = manager_->Submit(request->spec(), request->name());
+  if (!j.ok()) return ToGrpc(j.status());
+  *job = *std::move(j);
+  return grpc::Status::OK;
+}
+
+grpc::Status SolveServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request,
+                                      v1::Job* job) {
+  absl::StatusOr<v1::Job> j = manager_->Get(request->id());
+  if (!j.ok()) return ToGrpc(j.status());
+  *job = *std::move(j);
+  return grpc::Status::OK;
+}
+
+grpc::Status SolveServiceImpl::WatchJob(grpc::ServerContext* context,
+                                        const v1::GetJobRequest* request,
+                                        grpc::ServerWriter<v1::Job>* writer) {
+  uint64_t version = ~uint64_t{0};  // matches no job version: the first wait returns at once
+  for (;;) {
+    const uint64_t before = version;
+    // Short waits, so that a cancelled call, a passed deadline or a drain is seen promptly.
+    absl::StatusOr<v1::Job> job = manager_->WaitForChange(
+        request->id(), &version, std::chrono::steady_clock::now() + std::chrono::milliseconds(250));
+    if (!job.ok()) return ToGrpc(job.status());
+    if (context->IsCancelled()) return Stopped(context);
+    if (version != before || IsFinal(job->state())) {
+      if (!writer->Write(*job)) return Stopped(context);
+      if (IsFinal(job->state())) return grpc::Status::OK;
+    }
+    if (stopping_->load()) {
+      return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                          "the server is shutting down; the job resumes when it restarts");
+    }
+  }
+}
+
+grpc::Status SolveServiceImpl::CancelJob(grpc::ServerContext* context,
+                                         const v1::CancelJobRequest* request, v1::Job* job) {
+  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
+  absl::StatusOr<v1::Job> j = manager_->Cancel(request->id());
+  if (!j.ok()) return ToGrpc(j.status());
+  *job = *std::move(j);
+  return grpc::Status::OK;
+}
+
+grpc::Status SolveServiceImpl::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,
+                                        v1::ListJobsResponse* response) {
+  for (v1::Job& j : manager_->List()) *response->add_jobs() = std::move(j);
+  return grpc::Status::OK;
+}
+
+// Health.
+
+namespace {
+using grpc::health::v1::HealthCheckResponse;
+
+bool KnownService(const std::string& s) {
+  return s.empty() || s == "viab.v1.KernelService" || s == "viab.v1.SolveService";
+}
+}  // namespace
+
+grpc::Status HealthServiceImpl::Check(grpc::ServerContext*,
+                                      const grpc::health::v1::HealthCheckRequest* request,
+                                      HealthCheckResponse* response) {
+  if (!KnownService(request->service())) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                        absl::StrCat("service '", request->service(), "': unknown"));
+  }
+  response->set_status(stopping_->load() ? HealthCheckResponse::NOT_SERVING
+                                         : HealthCheckResponse::SERVING);
+  return grpc::Status::OK;
+}
+
+grpc::Status HealthServiceImpl::Watch(grpc::ServerContext* context,
+                                      const grpc::health::v1::HealthCheckRequest* request,
+                                      grpc::ServerWriter<HealthCheckResponse>* writer) {
+  HealthCheckResponse::ServingStatus last = HealthCheckResponse::UNKNOWN;
+  while (!context->IsCancelled()) {
+    HealthCheckResponse::ServingStatus now = !KnownService(request->service())
+                                                 ? HealthCheckResponse::SERVICE_UNKNOWN
+                                             : stopping_->load() ? HealthCheckResponse::NOT_SERVING
+                                                                 : HealthCheckResponse::SERVING;
+    if (now != last) {
+      HealthCheckResponse r;
+      r.set_status(now);
+      if (!writer->Write(r)) break;
+      last = now;
+    }
+    if (now == HealthCheckResponse::NOT_SERVING) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace viab::server

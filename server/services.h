@@ -1,0 +1,98 @@
+// The gRPC services of viabd: viab.v1.KernelService, viab.v1.SolveService and the standard
+// grpc.health.v1.Health. Synchronous handlers; every one works on an immutable kernel handle
+// or a job snapshot, so none waits on a load or a solve.
+#ifndef VIAB_SERVER_SERVICES_H_
+#define VIAB_SERVER_SERVICES_H_
+
+#include <atomic>
+#include <string>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+#include "server/kernel_store.h"
+#include "server/solve_manager.h"
+#include "viab/v1/kernel_service.grpc.pb.h"
+#include "viab/v1/solve_service.grpc.pb.h"
+
+namespace viab::server {
+
+// absl and gRPC share the canonical status codes (same numbers).
+grpc::Status ToGrpc(const absl::Status& status);
+
+// Mutating calls need "authorization: Bearer TOKEN" when the server has a token.
+class Authorizer {
+ public:
+  explicit Authorizer(std::string token) : token_(std::move(token)) {}
+  grpc::Status Check(const grpc::ServerContext* context) const;
+
+ private:
+  const std::string token_;
+};
+
+class KernelServiceImpl final : public v1::KernelService::Service {
+ public:
+  KernelServiceImpl(KernelStore* store, const Authorizer* auth, int max_batch)
+      : store_(store), auth_(auth), max_batch_(max_batch) {}
+
+  grpc::Status ListKernels(grpc::ServerContext*, const v1::ListKernelsRequest*,
+                           v1::ListKernelsResponse*) override;
+  grpc::Status GetKernel(grpc::ServerContext*, const v1::GetKernelRequest*,
+                         v1::KernelInfo*) override;
+  grpc::Status DeleteKernel(grpc::ServerContext*, const v1::DeleteKernelRequest*,
+                            v1::DeleteKernelResponse*) override;
+  grpc::Status Value(grpc::ServerContext*, const v1::ValueRequest*, v1::ValueResponse*) override;
+  grpc::Status Feedback(grpc::ServerContext*, const v1::FeedbackRequest*,
+                        v1::FeedbackResponse*) override;
+  grpc::Status FeedbackStream(
+      grpc::ServerContext*,
+      grpc::ServerReaderWriter<v1::FeedbackResponse, v1::FeedbackRequest>*) override;
+  grpc::Status GetSlice(grpc::ServerContext*, const v1::GetSliceRequest*,
+                        v1::SliceResponse*) override;
+  grpc::Status Download(grpc::ServerContext*, const v1::DownloadRequest*,
+                        grpc::ServerWriter<v1::DownloadChunk>*) override;
+
+ private:
+  absl::Status DoFeedback(grpc::ServerContext* context, const v1::FeedbackRequest& request,
+                          v1::FeedbackResponse* response) const;
+
+  KernelStore* const store_;
+  const Authorizer* const auth_;
+  const int max_batch_;
+};
+
+class SolveServiceImpl final : public v1::SolveService::Service {
+ public:
+  SolveServiceImpl(SolveManager* manager, const Authorizer* auth, const std::atomic<bool>* stopping)
+      : manager_(manager), auth_(auth), stopping_(stopping) {}
+
+  grpc::Status SubmitSolve(grpc::ServerContext*, const v1::SubmitSolveRequest*, v1::Job*) override;
+  grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
+  grpc::Status WatchJob(grpc::ServerContext*, const v1::GetJobRequest*,
+                        grpc::ServerWriter<v1::Job>*) override;
+  grpc::Status CancelJob(grpc::ServerContext*, const v1::CancelJobRequest*, v1::Job*) override;
+  grpc::Status ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,
+                        v1::ListJobsResponse*) override;
+
+ private:
+  SolveManager* const manager_;
+  const Authorizer* const auth_;
+  const std::atomic<bool>* const stopping_;
+};
+
+// SERVING for "" and the two viab services while the server runs, NOT_SERVING once it
+// drains; SERVICE_UNKNOWN (Watch) / NOT_FOUND (Check) for other names.
+class HealthServiceImpl final : public grpc::health::v1::Health::Service {
+ public:
+  explicit HealthServiceImpl(const std::atomic<bool>* stopping) : stopping_(stopping) {}
+  grpc::Status Check(grpc::ServerContext*, const grpc::health::v1::HealthCheckRequest*,
+                     grpc::health::v1::HealthCheckResponse*) override;
+  grpc::Status Watch(grpc::ServerContext*, const grpc::health::v1::HealthCheckRequest*,
+                     grpc::ServerWriter<grpc::health::v1::HealthCheckResponse>*) override;
+
+ private:
+  const std::atomic<bool>* const stopping_;
+};
+
+}  // namespace viab::server
+
+#endif  // VIAB_SERVER_SERVICES_H_

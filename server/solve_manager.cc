@@ -1,0 +1,376 @@
+#include "server/solve_manager.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "absl/strings/str_cat.h"
+#include "solver/kernel_io.h"
+#include "solver/problem.h"
+#include "solver/solver.h"
+
+namespace viab::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+void CopyProgress(const Progress& p, v1::JobProgress* out) {
+  out->set_iteration(p.iteration);
+  out->set_max_iterations(p.max_iterations);
+  out->set_residual(p.residual);
+  out->set_tolerance(p.tolerance);
+  out->set_kernel_fraction(p.kernel_fraction);
+  out->set_elapsed_seconds(p.elapsed_seconds);
+  out->set_eta_seconds(p.eta_seconds);
+  out->set_fraction_done(p.fraction_done);
+}
+
+// The spec as the server will solve it: the server's thread count where the spec has none.
+absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads) {
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(spec_json);
+  if (!spec.ok()) return spec.status();
+  if (spec->solver().threads() == 0 && threads > 0) spec->mutable_solver()->set_threads(threads);
+  return BuildProblem(*spec);
+}
+
+}  // namespace
+
+bool IsFinal(v1::JobState s) { return s == v1::SUCCEEDED || s == v1::FAILED || s == v1::CANCELLED; }
+
+SolveManager::SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options)
+    : kernels_(kernels), jobs_(jobs), options_(options) {}
+
+SolveManager::~SolveManager() { Shutdown(); }
+
+std::string SolveManager::CheckpointPath(const std::string& id) const {
+  return (fs::path(kernels_->dir()) / ".jobs" / (id + ".checkpoint.h5")).string();
+}
+
+void SolveManager::Persist(const std::shared_ptr<Entry>& entry) {
+  JobRecord copy;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    copy = entry->record;
+  }
+  if (absl::Status s = jobs_->Update(copy); !s.ok()) {
+    std::fprintf(stderr, "viabd: job %s: %s\n", copy.job.id().c_str(),
+                 std::string(s.message()).c_str());
+  }
+}
+
+absl::Status SolveManager::Recover() {
+  absl::StatusOr<std::vector<JobRecord>> rows = jobs_->List();
+  if (!rows.ok()) return rows.status();
+  std::vector<std::shared_ptr<Entry>> changed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (JobRecord& r : *rows) {
+      auto e = std::make_shared<Entry>();
+      const v1::JobState state = r.job.state();
+      e->record = std::move(r);
+      v1::Job& job = e->record.job;
+      if (state == v1::RUNNING) {
+        // The server died under this job (a clean stop would have set QUEUED).
+        job.set_restarts(job.restarts() + 1);
+        if (static_cast<int>(job.restarts()) > options_.max_restarts) {
+          job.set_state(v1::FAILED);
+          job.set_error(absl::StrCat("the server stopped ", job.restarts(),
+                                     " times while this job was running; giving up"));
+          job.set_finished(Now());
+        } else {
+          job.set_state(v1::QUEUED);
+          std::fprintf(stderr, "viabd: job %s was running when the server stopped; re-queued%s\n",
+                       job.id().c_str(),
+                       e->record.checkpoint_path.empty() ? " from scratch (no checkpoint)"
+                                                         : " to resume from its checkpoint");
+        }
+        changed.push_back(e);
+      }
+      if (job.state() == v1::QUEUED) queue_.push_back(job.id());
+      entries_[job.id()] = e;
+    }
+  }
+  for (const auto& e : changed) Persist(e);
+  return absl::OkStatus();
+}
+
+void SolveManager::Start() {
+  std::error_code ec;
+  fs::create_directories(fs::path(kernels_->dir()) / ".jobs", ec);
+  for (int i = 0; i < std::max(1, options_.workers); ++i) {
+    workers_.emplace_back([this] { WorkerLoop(); });
+  }
+}
+
+void SolveManager::Shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (shutting_down_ && workers_.empty()) return;
+    shutting_down_ = true;
+    for (auto& [id, e] : entries_) {
+      if (e->record.job.state() == v1::RUNNING) e->stop.store(true);
+    }
+  }
+  queue_cv_.notify_all();
+  change_cv_.notify_all();
+  for (std::thread& t : workers_) t.join();
+  workers_.clear();
+}
+
+absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const std::string& name) {
+  if (!name.empty()) {
+    if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  }
+  const std::string json = SpecToJson(spec);
+  // Every check BuildProblem makes (fields, units, the memory budget) happens here, before
+  // the job exists, so a bad spec is the caller's error and never a FAILED job.
+  absl::StatusOr<Problem> problem = BuildJobProblem(json, options_.threads);
+  if (!problem.ok()) {
+    return absl::Status(problem.status().code(),
+                        absl::StrCat("spec: ", problem.status().message()));
+  }
+  auto e = std::make_shared<Entry>();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (shutting_down_) return absl::UnavailableError("the server is shutting down");
+    if (!name.empty()) {
+      for (const auto& [id, other] : entries_) {
+        if (other->record.job.name() == name && !IsFinal(other->record.job.state())) {
+          return absl::AlreadyExistsError(
+              absl::StrCat("name '", name, "': job ", id, " is already solving it"));
+        }
+      }
+    }
+  }
+  v1::Job& job = e->record.job;
+  job.set_name(name);
+  job.set_state(v1::QUEUED);
+  job.set_spec_json(json);
+  job.set_created(Now());
+  if (absl::Status s = jobs_->Insert(e->record); !s.ok()) return s;
+  if (name.empty()) {
+    job.set_name(absl::StrCat("job-", job.id()));
+    if (absl::Status s = jobs_->Update(e->record); !s.ok()) return s;
+  }
+  v1::Job snapshot;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    entries_[job.id()] = e;
+    queue_.push_back(job.id());
+    snapshot = job;
+  }
+  queue_cv_.notify_one();
+  change_cv_.notify_all();
+  return snapshot;
+}
+
+absl::StatusOr<v1::Job> SolveManager::Get(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+  return it->second->record.job;
+}
+
+std::vector<v1::Job> SolveManager::List() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<v1::Job> out;
+  for (const auto& [id, e] : entries_) out.push_back(e->record.job);
+  std::sort(out.begin(), out.end(), [](const v1::Job& a, const v1::Job& b) {
+    return std::stoll(a.id()) < std::stoll(b.id());
+  });
+  return out;
+}
+
+absl::StatusOr<v1::Job> SolveManager::Cancel(const std::string& id) {
+  std::shared_ptr<Entry> e;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = entries_.find(id);
+    if (it == entries_.end()) {
+      return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+    }
+    e = it->second;
+    const v1::JobState state = e->record.job.state();
+    if (IsFinal(state)) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", id, " has already ended (", v1::JobState_Name(state), ")"));
+    }
+    if (state == v1::RUNNING) {
+      // The worker sees the flag after the current sweep and finishes the job as CANCELLED.
+      e->cancel_requested = true;
+      e->stop.store(true);
+      return e->record.job;
+    }
+  }
+  Finish(e, v1::CANCELLED, "cancelled before it started");
+  return Get(id);
+}
+
+absl::StatusOr<v1::Job> SolveManager::WaitForChange(
+    const std::string& id, uint64_t* version,
+    std::chrono::steady_clock::time_point deadline) const {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+  const std::shared_ptr<Entry> e = it->second;
+  change_cv_.wait_until(lock, deadline, [&] {
+    return e->version != *version || IsFinal(e->record.job.state()) || shutting_down_;
+  });
+  *version = e->version;
+  return e->record.job;
+}
+
+void SolveManager::Finish(const std::shared_ptr<Entry>& e, v1::JobState state,
+                          const std::string& error) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    e->record.job.set_state(state);
+    e->record.job.set_error(error);
+    if (IsFinal(state)) e->record.job.set_finished(Now());
+    ++e->version;
+  }
+  change_cv_.notify_all();
+  Persist(e);
+}
+
+void SolveManager::WorkerLoop() {
+  for (;;) {
+    std::shared_ptr<Entry> e;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      queue_cv_.wait(lock, [&] { return shutting_down_ || !queue_.empty(); });
+      if (shutting_down_) return;
+      const std::string id = queue_.front();
+      queue_.pop_front();
+      auto it = entries_.find(id);
+      if (it == entries_.end() || it->second->record.job.state() != v1::QUEUED) continue;
+      e = it->second;
+      e->record.job.set_state(v1::RUNNING);
+      if (e->record.job.started() == 0) e->record.job.set_started(Now());
+      ++e->version;
+    }
+    change_cv_.notify_all();
+    Persist(e);
+    Run(e);
+  }
+}
+
+void SolveManager::Run(const std::shared_ptr<Entry>& e) {
+  std::string id, spec_json, checkpoint_path;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    id = e->record.job.id();
+    spec_json = e->record.job.spec_json();
+    checkpoint_path = e->record.checkpoint_path;
+  }
+  absl::StatusOr<Problem> problem = BuildJobProblem(spec_json, options_.threads);
+  if (!problem.ok()) {
+    Finish(e, v1::FAILED, absl::StrCat("spec: ", problem.status().message()));
+    return;
+  }
+  std::optional<Kernel> resume;
+  if (!checkpoint_path.empty()) {
+    absl::StatusOr<Kernel> k = ReadKernel(checkpoint_path);
+    absl::Status s = k.ok() ? CheckResumable(*problem, *k) : k.status();
+    if (s.ok()) {
+      std::fprintf(stderr, "viabd: job %s resumes from %s at iteration %llu\n", id.c_str(),
+                   checkpoint_path.c_str(), static_cast<unsigned long long>(k->stats.iterations));
+      resume = *std::move(k);
+    } else {
+      std::fprintf(stderr, "viabd: job %s: checkpoint unusable (%s); starting from scratch\n",
+                   id.c_str(), std::string(s.message()).c_str());
+    }
+  }
+  const std::string cp = CheckpointPath(id);
+  SolveControl control;
+  control.stop = &e->stop;
+  auto last_notify = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  control.on_progress = [&](const Progress& p) {
+    // Watchers need a few updates a second, not one per sweep.
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_notify < std::chrono::milliseconds(100)) return;
+    last_notify = now;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      CopyProgress(p, e->record.job.mutable_progress());
+      ++e->version;
+    }
+    change_cv_.notify_all();
+  };
+  control.checkpoint_seconds = options_.checkpoint_seconds;
+  control.on_checkpoint = [&](const Kernel& k) {
+    if (absl::Status s = WriteKernel(k, cp); !s.ok()) {
+      std::fprintf(stderr, "viabd: job %s: checkpoint: %s\n", id.c_str(),
+                   std::string(s.message()).c_str());
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      e->record.checkpoint_path = cp;
+    }
+    Persist(e);
+  };
+  absl::StatusOr<Kernel> kernel = Solve(*problem, control, resume ? &*resume : nullptr);
+  std::error_code ec;
+  if (!kernel.ok()) {
+    Finish(e, v1::FAILED, std::string(kernel.status().message()));
+    return;
+  }
+  if (kernel->complete) {
+    std::string name;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      name = e->record.job.name();
+      e->record.job.mutable_progress()->set_iteration(kernel->stats.iterations);
+      e->record.job.mutable_progress()->set_residual(kernel->stats.residual);
+      e->record.job.mutable_progress()->set_kernel_fraction(kernel->stats.kernel_fraction);
+      e->record.job.mutable_progress()->set_elapsed_seconds(kernel->stats.wall_seconds);
+      e->record.job.mutable_progress()->set_eta_seconds(0);
+      e->record.job.mutable_progress()->set_fraction_done(1);
+    }
+    if (absl::Status s = kernels_->Put(name, *kernel); !s.ok()) {
+      Finish(e, v1::FAILED, absl::StrCat("storing the kernel: ", s.message()));
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      e->record.checkpoint_path.clear();
+    }
+    fs::remove(cp, ec);
+    Finish(e, v1::SUCCEEDED, "");
+    return;
+  }
+  // Interrupted: by a cancel, or by a shutdown that will resume the job on the next start.
+  bool cancelled;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    cancelled = e->cancel_requested;
+  }
+  if (cancelled) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      e->record.checkpoint_path.clear();
+    }
+    fs::remove(cp, ec);
+    Finish(e, v1::CANCELLED, "cancelled while running");
+    return;
+  }
+  if (absl::Status s = WriteKernel(*kernel, cp); s.ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    e->record.checkpoint_path = cp;
+  } else {
+    std::fprintf(stderr, "viabd: job %s: checkpoint at shutdown: %s\n", id.c_str(),
+                 std::string(s.message()).c_str());
+  }
+  std::fprintf(stderr, "viabd: job %s checkpointed at iteration %llu; resumes on restart\n",
+               id.c_str(), static_cast<unsigned long long>(kernel->stats.iterations));
+  Finish(e, v1::QUEUED, "");
+}
+
+}  // namespace viab::server

@@ -1,0 +1,96 @@
+// Remote solves: a bounded pool of worker threads runs queued jobs one solve each; progress
+// lives in memory (for GetJob / WatchJob), state changes and checkpoints go to the job
+// database, and finished kernels to the kernel store. No RPC ever waits on a solve: RPCs
+// take a snapshot under a short mutex.
+//
+// Restart behaviour (docs/server.md): a job found RUNNING in the database was cut off by a
+// crash; it is re-queued and resumes from its last checkpoint (STORE/.jobs/ID.checkpoint.h5)
+// when that checkpoint passes CheckResumable, from scratch otherwise, and fails with a reason
+// after kMaxRestarts such restarts (a job that crashes the server must not loop forever). A
+// clean shutdown (SIGTERM) checkpoints running jobs and puts them back to QUEUED.
+#ifndef VIAB_SERVER_SOLVE_MANAGER_H_
+#define VIAB_SERVER_SOLVE_MANAGER_H_
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "server/job_store.h"
+#include "server/kernel_store.h"
+#include "viab/v1/problem.pb.h"
+#include "viab/v1/solve_service.pb.h"
+
+namespace viab::server {
+
+struct SolveOptions {
+  int workers = 1;                 // concurrent solves
+  int threads = 0;                 // per solve, when the spec says 0 (0: all cores)
+  double checkpoint_seconds = 30;  // between checkpoints of a running job
+  int max_restarts = 3;
+};
+
+bool IsFinal(v1::JobState s);
+
+class SolveManager {
+ public:
+  SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options);
+  ~SolveManager();
+
+  // Reads the job database and re-queues unfinished jobs (see the file comment).
+  absl::Status Recover();
+  void Start();
+  // Stops running jobs (each writes a checkpoint and goes back to QUEUED) and joins the
+  // workers.
+  void Shutdown();
+
+  // Validates the spec at once: INVALID_ARGUMENT / RESOURCE_EXHAUSTED / NOT_FOUND (model)
+  // from BuildProblem, ALREADY_EXISTS when an unfinished job already targets the name.
+  absl::StatusOr<v1::Job> Submit(const v1::ProblemSpec& spec, const std::string& name);
+  absl::StatusOr<v1::Job> Get(const std::string& id) const;
+  std::vector<v1::Job> List() const;
+  absl::StatusOr<v1::Job> Cancel(const std::string& id);
+
+  // Blocks until the job changes after `*version` (or it is final, or `deadline`); returns
+  // its snapshot and sets *version.
+  absl::StatusOr<v1::Job> WaitForChange(const std::string& id, uint64_t* version,
+                                        std::chrono::steady_clock::time_point deadline) const;
+
+ private:
+  struct Entry {
+    JobRecord record;
+    std::atomic<bool> stop{false};
+    bool cancel_requested = false;
+    uint64_t version = 0;
+  };
+
+  void WorkerLoop();
+  void Run(const std::shared_ptr<Entry>& entry);
+  // Sets the state (and error), bumps the version, writes the row; called without mu_ held.
+  void Finish(const std::shared_ptr<Entry>& entry, v1::JobState state, const std::string& error);
+  void Persist(const std::shared_ptr<Entry>& entry);
+  std::string CheckpointPath(const std::string& id) const;
+
+  KernelStore* const kernels_;
+  JobStore* const jobs_;
+  const SolveOptions options_;
+
+  mutable std::mutex mu_;
+  mutable std::condition_variable change_cv_;  // any job changed
+  std::condition_variable queue_cv_;
+  std::map<std::string, std::shared_ptr<Entry>> entries_;  // by id
+  std::deque<std::string> queue_;
+  bool shutting_down_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace viab::server
+
+#endif  // VIAB_SERVER_SOLVE_MANAGER_H_
