@@ -35,7 +35,6 @@ add_subdirectory(sim)
 
 add_subdirectory(plot)
 add_subdirectory(apps/viabsolve)
-add_subdirectory(apps/viabsim)
 add_subdirectory(server)
 add_subdirectory(client)
 
