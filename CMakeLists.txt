@@ -35,6 +35,7 @@ add_subdirectory(sim)
 
 add_subdirectory(plot)
 add_subdirectory(apps/viabsolve)
+add_subdirectory(apps/viabsim)
 add_subdirectory(server)
 add_subdirectory(client)
 

@@ -54,13 +54,8 @@ add_subdirectory(control)
 add_subdirectory(sensors)
 add_subdirectory(estimation)
 
-# The viability controller (eq. 12 over Table 4's candidates) and the kernel oracle it asks:
-# an in-process kernel file here; the kernel service's gRPC client implements the same
-# interface.
-add_library(viab_viability STATIC
-  viability/kernel_oracle.cc
-  viability/viability_controller.cc)
-target_include_directories(viab_viability PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(viab_viability
-  PUBLIC viab_solver viab_aircraft
-  PRIVATE absl::strings viab_warnings viab_optimise)
+# The viability controller (eq. 12 over Table 4's candidates) and the kernel oracle it asks
+# (sim/viability); the closed-loop flight of section 6 that puts everything together
+# (sim/flight).
+add_subdirectory(viability)
+add_subdirectory(flight)

@@ -21,6 +21,9 @@ class KernelOracle {
   virtual ~KernelOracle() = default;
   // Number of kernel states and their names/units (the model's).
   virtual const std::vector<Variable>& states() const = 0;
+  // The kernel's state box (grid bounds), per state, in the model's units.
+  virtual const std::vector<double>& lower() const = 0;
+  virtual const std::vector<double>& upper() const = 0;
   virtual absl::StatusOr<double> Value(absl::Span<const double> x) = 0;
   // Eqs. (12)/(13) at x over the given candidate sets (the disturbance set: the kernel's
   // own when null).
@@ -41,6 +44,8 @@ class LocalKernelOracle : public KernelOracle {
       Kernel kernel, const ModelRegistry& registry = ModelRegistry::Global());
 
   const std::vector<Variable>& states() const override { return model_->states(); }
+  const std::vector<double>& lower() const override { return lower_; }
+  const std::vector<double>& upper() const override { return upper_; }
   absl::StatusOr<double> Value(absl::Span<const double> x) override;
   absl::StatusOr<FeedbackResult> Feedback(absl::Span<const double> x, double tau,
                                           const CandidateSet& controls,
@@ -50,10 +55,16 @@ class LocalKernelOracle : public KernelOracle {
 
  private:
   LocalKernelOracle(Kernel kernel, std::unique_ptr<Dynamics> model, std::string describe)
-      : kernel_(std::move(kernel)), model_(std::move(model)), describe_(std::move(describe)) {}
+      : kernel_(std::move(kernel)), model_(std::move(model)), describe_(std::move(describe)) {
+    for (int i = 0; i < kernel_.grid.dims(); ++i) {
+      lower_.push_back(kernel_.grid.axis(i).lower);
+      upper_.push_back(kernel_.grid.axis(i).upper);
+    }
+  }
   Kernel kernel_;
   std::unique_ptr<Dynamics> model_;
   std::string describe_;
+  std::vector<double> lower_, upper_;
 };
 
 }  // namespace viab::sim

@@ -9,11 +9,15 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// The current value joins the candidates only inside the bounds, so the per-query set stays
-// inside Table 4's box (a state outside it is answered by the nearer bound).
-std::vector<double> LowerCurrentUpper(double lower, double current, double upper) {
-  std::vector<double> values = {lower};
+// Table 4's {lower, current, upper}, the current value FIRST: eq. (12)'s minimum keeps the
+// first of equal candidates, and inside the kernel V is often flat along a command's
+// direction, so a tie must keep what the aircraft has rather than jump to a bound (the paper:
+// "in many cases the current state is preferred over large corrective actions"). The current
+// value joins only inside the bounds, so the set stays inside Table 4's box.
+std::vector<double> CurrentLowerUpper(double lower, double current, double upper) {
+  std::vector<double> values;
   if (current > lower && current < upper) values.push_back(current);
+  values.push_back(lower);
   values.push_back(upper);
   return values;
 }
@@ -66,10 +70,10 @@ absl::StatusOr<ViabilityDecision> ViabilityController::Decide(
     const aircraft::ReducedState& estimate) {
   const std::array<double, 7> x = KernelCoordinates(estimate);
   const CandidateSet controls({
-      LowerCurrentUpper(config_.alpha_lower, x[4], config_.alpha_upper),
+      CurrentLowerUpper(config_.alpha_lower, x[4], config_.alpha_upper),
       {0.0},  // beta_K,c = 0 throughout (section 6.2)
-      LowerCurrentUpper(config_.mu_lower, x[5], config_.mu_upper),
-      LowerCurrentUpper(config_.delta_t_lower, x[6], config_.delta_t_upper),
+      CurrentLowerUpper(config_.mu_lower, x[5], config_.mu_upper),
+      CurrentLowerUpper(config_.delta_t_lower, x[6], config_.delta_t_upper),
   });
   absl::StatusOr<FeedbackResult> r = kernel_->Feedback(x, config_.tau, controls, nullptr);
   if (!r.ok()) return r.status();

@@ -1,0 +1,141 @@
+// viabsim: flies the 6-DOF aircraft (NDI + EKF + sensors) steered by a viability kernel's
+// feedback (eq. 12) in the paper's wind cases, and writes the trajectories, the paper's
+// Figs. 8-14 and a summary.
+//
+//   viabsim --kernel KERNEL.h5 [--wind none|optimal|dryden:A ...] [--duration 100] [--seed 1]
+//           [-o DIR] [--perfect-measurements] [--tau 0.2] [--initial-h M --initial-v M/S]
+//
+// Exit status: 0 every flight stayed inside the kernel (V <= 0 along the whole path), 1 some
+// flight left it, 2 bad input or a failure.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "CLI/CLI.hpp"
+#include "absl/strings/str_format.h"
+#include "sim/flight/flight.h"
+#include "sim/flight/flight_plots.h"
+#include "sim/reduced/reduced_model.h"
+#include "solver/models/examples.h"
+
+namespace viab {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+int Fail(const absl::Status& s) {
+  std::fprintf(stderr, "viabsim: error: %s\n", std::string(s.message()).c_str());
+  return 2;
+}
+
+// A bar on a terminal, a line every 10 simulated seconds otherwise.
+std::function<void(double)> Progress(const std::string& label, double duration, bool quiet) {
+  if (quiet) return {};
+  const bool tty = isatty(fileno(stderr));
+  return [=](double t) {
+    if (tty) {
+      const int width = 40, filled = static_cast<int>(width * t / duration + 0.5);
+      std::fprintf(stderr, "\r%-14s [%s%s] %5.1f / %.0f s", label.c_str(),
+                   std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(), t,
+                   duration);
+      if (t >= duration - 1e-9) std::fprintf(stderr, "\n");
+    } else if (std::fmod(t + 1e-9, 10.0) < 1e-6 || t >= duration - 1e-9) {
+      std::fprintf(stderr, "viabsim: %s t = %.0f / %.0f s\n", label.c_str(), t, duration);
+    }
+  };
+}
+
+void PrintSummary(const sim::FlightResult& r) {
+  const sim::FlightSummary& s = r.summary;
+  std::printf(
+      "%-12s start h %.1f m, V_K %.2f m/s (V = %.4f) | max V %.4f at t = %.2f s | outside the "
+      "kernel %.2f s | %s | EKF max error alpha %.3f deg, mu %.3f deg | %.1f s wall, %.0fx real "
+      "time\n",
+      sim::WindCaseName(r.config.wind).c_str(), s.initial_h, s.initial_v_k, s.initial_value,
+      s.max_value, s.time_of_max_value, s.time_outside,
+      s.left_kernel ? "LEFT the kernel" : "stayed inside", s.max_alpha_error / kDeg,
+      s.max_mu_error / kDeg, s.wall_seconds, r.config.duration / s.wall_seconds);
+}
+
+}  // namespace
+}  // namespace viab
+
+int main(int argc, char** argv) {
+  viab::RegisterExampleModels();
+  viab::RegisterAircraftModels();
+  CLI::App app{"viabsim: the 6-DOF aircraft flown by a viability kernel's feedback"};
+  std::string kernel_path, out_dir = "out/flight";
+  std::vector<std::string> winds = {"none"};
+  viab::sim::FlightConfig config;
+  bool quiet = false;
+  app.add_option("--kernel", kernel_path, "kernel file (HDF5) of the reduced_aircraft model")
+      ->required();
+  app.add_option("--wind", winds, "none | optimal | dryden:AMPLITUDE (m/s); repeat for several")
+      ->capture_default_str();
+  app.add_option("--duration", config.duration, "simulated seconds")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--seed", config.seed, "sensor noise and turbulence seed")->capture_default_str();
+  app.add_option("-o,--output", out_dir, "directory for trajectories (CSV) and plots (PNG)")
+      ->capture_default_str();
+  app.add_option("--tau", config.viability.tau, "extrapolation step of eq. (12), s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--plant-dt", config.plant_dt, "integration step delta_s, s")
+      ->capture_default_str();
+  app.add_option("--initial-h", config.initial_h, "initial altitude, m (default: kernel's best)");
+  app.add_option("--initial-v", config.initial_v_k,
+                 "initial V_K, m/s (default: the kernel's best)");
+  app.add_flag("--perfect-measurements", config.perfect_measurements,
+               "controllers see the true state (no sensors, no EKF)");
+  app.add_flag("-q,--quiet", quiet, "no progress output");
+  CLI11_PARSE(app, argc, argv);
+
+  std::vector<viab::sim::WindCase> cases;
+  for (const std::string& w : winds) {
+    absl::StatusOr<viab::sim::WindCase> c = viab::sim::ParseWindCase(w);
+    if (!c.ok()) return viab::Fail(c.status());
+    cases.push_back(*c);
+  }
+  absl::StatusOr<std::unique_ptr<viab::sim::LocalKernelOracle>> kernel =
+      viab::sim::LocalKernelOracle::Open(kernel_path);
+  if (!kernel.ok()) return viab::Fail(kernel.status());
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    return viab::Fail(absl::InvalidArgumentError(
+        absl::StrCat("-o ", out_dir, ": cannot create the directory: ", ec.message())));
+  }
+
+  std::vector<viab::sim::FlightResult> results;
+  bool any_left = false;
+  for (const viab::sim::WindCase& wind : cases) {
+    viab::sim::FlightConfig c = config;
+    c.wind = wind;
+    const std::string name = viab::sim::WindCaseName(wind);
+    absl::StatusOr<viab::sim::FlightResult> r =
+        viab::sim::Fly(c, **kernel, viab::Progress(name, c.duration, quiet));
+    if (!r.ok()) return viab::Fail(r.status());
+    std::string file = name;
+    for (char& ch : file) {
+      if (ch == ':') ch = '_';
+    }
+    const std::string csv = absl::StrCat(out_dir, "/trajectory_", file, ".csv");
+    absl::Status s = viab::sim::WriteTrajectoryCsv(*r, csv);
+    if (!s.ok()) return viab::Fail(s);
+    any_left |= r->summary.left_kernel;
+    results.push_back(*std::move(r));
+  }
+  std::printf("kernel %s\n", (*kernel)->Describe().c_str());
+  for (const viab::sim::FlightResult& r : results) viab::PrintSummary(r);
+  absl::StatusOr<std::vector<std::string>> plots =
+      viab::sim::WriteFlightPlots(results, out_dir, "flight");
+  if (!plots.ok()) return viab::Fail(plots.status());
+  std::printf("trajectories and plots in %s/ (trajectory_*.csv, flight_*.png)\n", out_dir.c_str());
+  return any_left ? 1 : 0;
+}

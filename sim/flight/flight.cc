@@ -1,0 +1,345 @@
+#include "sim/flight/flight.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "sim/aircraft/trim.h"
+#include "sim/control/closed_loop.h"
+#include "sim/estimation/ekf.h"
+#include "sim/sixdof/plant.h"
+#include "sim/wind/dryden.h"
+
+namespace viab::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+int StepsPer(double period, double dt, const char* what, absl::Status* error) {
+  const double ratio = period / dt;
+  const int steps = static_cast<int>(std::lround(ratio));
+  if (steps < 1 || std::abs(ratio - steps) > 1e-6 * ratio) {
+    *error = absl::InvalidArgumentError(absl::StrCat(
+        what, " (", period, " s) must be a whole multiple of the plant step ", dt, " s"));
+  }
+  return std::max(steps, 1);
+}
+
+TruthSample Truth(const AircraftPlant& plant) {
+  TruthSample t;
+  t.time = plant.time();
+  t.position_o = plant.position_o();
+  t.q_ob = plant.attitude();
+  t.velocity_o = t.q_ob * plant.velocity_b();
+  t.omega_b = plant.omega_b();
+  t.specific_force_b = plant.specific_force_b();
+  t.airspeed_b = plant.airspeed_b();
+  t.altitude = plant.altitude();
+  return t;
+}
+
+// The reduced state the controllers work with, from the navigation solution; delta_T is the
+// engine control's own report.
+aircraft::ReducedState Estimated(const NavigationEstimate& nav, double delta_t) {
+  aircraft::ReducedState x;
+  x.h = nav.altitude;
+  x.v_k = nav.ground_speed;
+  x.gamma_k = nav.gamma_k;
+  x.chi_k = nav.chi_k;
+  x.alpha_k = nav.alpha_k;
+  x.beta_k = nav.beta_k;
+  x.mu_k = nav.mu_k;
+  x.delta_t = delta_t;
+  return x;
+}
+
+Vec3 AirspeedFromAirData(const AirDataMeasurement& a) {
+  return a.airspeed * Vec3(std::cos(a.alpha) * std::cos(a.beta), std::sin(a.beta),
+                           std::sin(a.alpha) * std::cos(a.beta));
+}
+
+}  // namespace
+
+absl::StatusOr<WindCase> ParseWindCase(absl::string_view text) {
+  WindCase w;
+  if (text == "none") return w;
+  if (text == "optimal") {
+    w.kind = WindCase::kOptimal;
+    return w;
+  }
+  if (absl::StartsWith(text, "dryden:")) {
+    w.kind = WindCase::kDryden;
+    if (!absl::SimpleAtod(text.substr(7), &w.amplitude) || !std::isfinite(w.amplitude) ||
+        w.amplitude < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "wind '", text, "': dryden:AMPLITUDE needs an amplitude >= 0 in m/s, e.g. dryden:3"));
+    }
+    return w;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("wind '", text, "': expected none, optimal or dryden:AMPLITUDE (m/s)"));
+}
+
+std::string WindCaseName(const WindCase& w) {
+  switch (w.kind) {
+    case WindCase::kNone:
+      return "none";
+    case WindCase::kOptimal:
+      return "optimal";
+    case WindCase::kDryden:
+      return absl::StrFormat("dryden:%g", w.amplitude);
+  }
+  return "?";
+}
+
+absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Aircraft& aircraft,
+                                      int nodes_per_axis) {
+  if (kernel.states().size() != 7 || kernel.states()[0].name != "h" ||
+      kernel.states()[1].name != "V_K") {
+    return absl::InvalidArgumentError(
+        absl::StrCat(kernel.Describe(), ": not a reduced-aircraft kernel (h, V_K, ...)"));
+  }
+  std::optional<BestTrim> best;
+  const int n = std::max(nodes_per_axis, 2);
+  for (int i = 0; i < n; ++i) {
+    const double h = kernel.lower()[0] + (kernel.upper()[0] - kernel.lower()[0]) * i / (n - 1);
+    for (int j = 0; j < n; ++j) {
+      const double v = kernel.lower()[1] + (kernel.upper()[1] - kernel.lower()[1]) * j / (n - 1);
+      const aircraft::TrimPoint trim = aircraft::TrimLongitudinal(aircraft, h, v, 0.0);
+      if (!trim.status.ok()) continue;
+      aircraft::ReducedState x;
+      x.h = h;
+      x.v_k = v;
+      x.alpha_k = trim.alpha;
+      x.delta_t = trim.delta_t;
+      const std::array<double, 7> c = KernelCoordinates(x);
+      absl::StatusOr<double> value = kernel.Value(c);
+      if (!value.ok()) return value.status();
+      if (!best || *value < best->value) best = BestTrim{h, v, *value};
+    }
+  }
+  if (!best) {
+    return absl::NotFoundError(
+        absl::StrCat(kernel.Describe(), ": no trimmed level flight inside the (h, V_K) box"));
+  }
+  return *best;
+}
+
+absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kernel,
+                                 const std::function<void(double)>& progress) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  if (!(config.duration > 0) || !std::isfinite(config.duration)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("duration: must be > 0 s, got ", config.duration));
+  }
+  if (!(config.plant_dt > 0) || !(config.plant_dt <= 0.01)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("plant_dt: must be in (0, 0.01] s, got ", config.plant_dt));
+  }
+  absl::StatusOr<ViabilityController> viability = ViabilityController::Create(
+      config.viability, std::shared_ptr<KernelOracle>(&kernel, [](KernelOracle*) {}));
+  if (!viability.ok()) return viability.status();
+
+  const aircraft::Aircraft aircraft;
+  FlightResult result;
+  result.config = config;
+  result.kernel = kernel.Describe();
+  double h0 = config.initial_h, v0 = config.initial_v_k;
+  if (std::isnan(h0) || std::isnan(v0)) {
+    absl::StatusOr<BestTrim> best = FindBestTrim(kernel, aircraft);
+    if (!best.ok()) return best.status();
+    if (std::isnan(h0)) h0 = best->h;
+    if (std::isnan(v0)) v0 = best->v_k;
+  }
+  PlantOptions plant_options;
+  plant_options.dt = config.plant_dt;
+  absl::StatusOr<AircraftPlant> plant =
+      AircraftPlant::CreateTrimmed(aircraft, h0, v0, 0.0, plant_options);
+  if (!plant.ok()) return plant.status();
+  absl::StatusOr<NdiController> ndi = NdiController::Create(aircraft, config.ndi);
+  if (!ndi.ok()) return ndi.status();
+
+  absl::Status timing;
+  const int ndi_every = StepsPer(ndi->period(), config.plant_dt, "NDI period", &timing);
+  const int viability_every =
+      StepsPer(config.viability.period, config.plant_dt, "viability period (delta_c)", &timing);
+  const int record_every =
+      StepsPer(config.record_period, config.plant_dt, "record_period", &timing);
+  if (!timing.ok()) return timing;
+
+  SensorConfig sensor_config = config.sensors;
+  sensor_config.seed = config.seed;
+  absl::StatusOr<SensorSuite> sensors = SensorSuite::Create(sensor_config);
+  if (!sensors.ok()) return sensors.status();
+  const TruthSample truth0 = Truth(*plant);
+  EkfInitialState init;
+  init.position_o = truth0.position_o;
+  init.velocity_o = truth0.velocity_o;
+  init.q_ob = truth0.q_ob;
+  absl::StatusOr<Ekf> ekf = Ekf::Create(EkfConfigForSensors(sensor_config), init, {});
+  if (!ekf.ok()) return ekf.status();
+
+  std::optional<DrydenTurbulence> dryden;
+  if (config.wind.kind == WindCase::kDryden) {
+    DrydenConfig dc;
+    dc.airspeed = v0;
+    dc.altitude = h0;
+    dc.sigma = config.wind.amplitude / 3.0;
+    dc.dt = config.plant_dt;
+    dc.seed = config.seed ^ 0x9e3779b97f4a7c15ULL;  // independent of the sensor noise
+    absl::StatusOr<DrydenTurbulence> d = DrydenTurbulence::Create(dc);
+    if (!d.ok()) return d.status();
+    dryden = *std::move(d);
+  }
+
+  NdiMeasurement measurement = PerfectMeasurement(*plant);
+  ndi->Reset(measurement, plant->surfaces());
+  SurfaceCommands held = plant->initial_command();
+  ViabilityDecision decision;
+  aircraft::ReducedState estimate = plant->ReducedView();
+  Vec3 wind = Vec3::Zero();
+  Vec3 airspeed_b = plant->airspeed_b();
+  Vec3 specific_force_b = plant->specific_force_b();
+
+  const int64_t steps = std::llround(config.duration / config.plant_dt);
+  FlightSummary& sum = result.summary;
+  sum.initial_h = h0;
+  sum.initial_v_k = v0;
+  sum.max_value = -std::numeric_limits<double>::infinity();
+  result.samples.reserve(static_cast<size_t>(steps / record_every + 2));
+  int next_progress = 1;
+  for (int64_t k = 0; k <= steps; ++k) {
+    if (!config.perfect_measurements) {
+      const SensorOutput& out = sensors->Sample(Truth(*plant));
+      if (out.imu_new) {
+        absl::Status s = ekf->Predict(out.imu);
+        if (!s.ok()) return s;
+        specific_force_b = out.imu.accel - ekf->Estimate().accel_bias;
+      }
+      if (out.gps_new) {
+        absl::StatusOr<EkfUpdateResult> r = ekf->UpdateGps(out.gps);
+        if (!r.ok()) return r.status();
+      }
+      if (out.baro_new) {
+        absl::StatusOr<EkfUpdateResult> r = ekf->UpdateBaro(out.baro);
+        if (!r.ok()) return r.status();
+      }
+      if (out.air_data_new) airspeed_b = AirspeedFromAirData(out.air_data);
+    }
+    const bool viability_due = k % viability_every == 0;
+    const bool ndi_due = k % ndi_every == 0;
+    if (viability_due || ndi_due) {
+      if (config.perfect_measurements) {
+        measurement = PerfectMeasurement(*plant);
+      } else {
+        const NavigationEstimate nav = ekf->Estimate();
+        measurement.x = Estimated(nav, plant->delta_t());
+        measurement.omega_b = nav.omega_b;
+        measurement.airspeed_b = airspeed_b;
+        measurement.specific_force_b = specific_force_b;
+        measurement.alpha_dot = 0.0;  // the alpha_dot terms are small; not estimated
+      }
+      estimate = measurement.x;
+    }
+    if (viability_due) {
+      absl::StatusOr<ViabilityDecision> d = viability->Decide(estimate);
+      if (!d.ok()) {
+        return absl::Status(
+            d.status().code(),
+            absl::StrFormat("t = %.2f s: feedback: %s", k * config.plant_dt, d.status().message()));
+      }
+      decision = *d;
+      ++sum.feedback_queries;
+    }
+    if (ndi_due) {
+      const NdiCommand command{decision.alpha_k_c, decision.beta_k_c, decision.mu_k_c,
+                               decision.delta_t_c};
+      const NdiOutput out = ndi->Update(measurement, command, plant->surfaces());
+      held = {out.surfaces.aileron, out.surfaces.elevator, out.surfaces.rudder, out.delta_t};
+    }
+    switch (config.wind.kind) {
+      case WindCase::kNone:
+        break;
+      case WindCase::kOptimal:
+        wind = decision.worst_wind_b;
+        break;
+      case WindCase::kDryden:
+        wind = dryden->Step();
+        break;
+    }
+    if (k % record_every == 0) {
+      FlightSample s;
+      s.time = k * config.plant_dt;
+      s.truth = plant->ReducedView();
+      s.estimate = estimate;
+      s.decision = decision;
+      s.wind_b = wind;
+      absl::StatusOr<double> v = kernel.Value(KernelCoordinates(s.truth));
+      if (!v.ok()) return v.status();
+      s.value = *v;
+      if (k == 0) sum.initial_value = s.value;
+      if (s.value > sum.max_value) {
+        sum.max_value = s.value;
+        sum.time_of_max_value = s.time;
+      }
+      if (s.value > 0) {
+        sum.left_kernel = true;
+        sum.time_outside += config.record_period;
+      }
+      sum.max_alpha_error =
+          std::max(sum.max_alpha_error, std::abs(estimate.alpha_k - s.truth.alpha_k));
+      sum.max_mu_error = std::max(sum.max_mu_error, std::abs(estimate.mu_k - s.truth.mu_k));
+      result.samples.push_back(s);
+    }
+    if (k == steps) break;
+    plant->Step(held, wind);
+    ++sum.plant_steps;
+    if (progress && plant->time() >= next_progress) {
+      progress(plant->time());
+      ++next_progress;
+    }
+  }
+  sum.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+absl::Status WriteTrajectoryCsv(const FlightResult& result, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (f == nullptr) return absl::NotFoundError(absl::StrCat(path, ": cannot write"));
+  std::fprintf(f,
+               "# viabsim trajectory: wind %s, kernel %s, seed %llu\n"
+               "t_s,h_m,V_K_mps,gamma_K_deg,chi_K_deg,alpha_K_deg,beta_K_deg,mu_K_deg,delta_T_pct,"
+               "est_h_m,est_V_K_mps,est_gamma_K_deg,est_chi_K_deg,est_alpha_K_deg,est_mu_K_deg,"
+               "alpha_K_c_deg,mu_K_c_deg,delta_T_c_pct,u_W_mps,v_W_mps,w_W_mps,value\n",
+               WindCaseName(result.config.wind).c_str(), result.kernel.c_str(),
+               static_cast<unsigned long long>(result.config.seed));
+  for (const FlightSample& s : result.samples) {
+    const aircraft::ReducedState& x = s.truth;
+    const aircraft::ReducedState& e = s.estimate;
+    std::fprintf(f,
+                 "%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,"
+                 "%.4f,%.4f,%.3f,%.4f,%.4f,%.4f,%.6g\n",
+                 s.time, x.h, x.v_k, x.gamma_k / kDeg, x.chi_k / kDeg, x.alpha_k / kDeg,
+                 x.beta_k / kDeg, x.mu_k / kDeg, 100 * x.delta_t, e.h, e.v_k, e.gamma_k / kDeg,
+                 e.chi_k / kDeg, e.alpha_k / kDeg, e.mu_k / kDeg, s.decision.alpha_k_c / kDeg,
+                 s.decision.mu_k_c / kDeg, 100 * s.decision.delta_t_c, s.wind_b.x(), s.wind_b.y(),
+                 s.wind_b.z(), s.value);
+  }
+  const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+  std::fclose(f);
+  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return absl::DataLossError(absl::StrCat(path, ": write failed"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace viab::sim

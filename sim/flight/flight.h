@@ -1,0 +1,100 @@
+// A closed-loop flight of section 6: the 6-DOF plant (sim/sixdof) flown by the NDI controller
+// (sim/control) on the state the EKF (sim/estimation) estimates from noisy sensors
+// (sim/sensors), steered every delta_c by the viability feedback of eq. (12)
+// (sim/viability), in one of the paper's wind cases. The kernel is asked through a
+// KernelOracle, so a kernel file in this process and the kernel service are the same code.
+//
+// Timing (paper section 6.2): the plant integrates with explicit Euler at delta_s = 1e-4 s;
+// sensors sample at their own rates (IMU 100 Hz, GPS 10 Hz, ...), the EKF runs on each
+// sample, the NDI loops at 100 Hz, the viability controller every delta_c = 0.02 s.
+//
+// What the controllers see: the EKF's navigation solution (h, V_K, gamma_K, chi_K, alpha_K,
+// beta_K, mu_K, body rates), the air-data airspeed vector, the bias-corrected accelerometer,
+// and the engine's thrust state delta_T as the engine control reports it (not estimated).
+#ifndef VIAB_SIM_FLIGHT_FLIGHT_H_
+#define VIAB_SIM_FLIGHT_FLIGHT_H_
+
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "sim/aircraft/loads.h"
+#include "sim/control/ndi.h"
+#include "sim/sensors/sensors.h"
+#include "sim/viability/viability_controller.h"
+
+namespace viab::sim {
+
+// none | optimal (eq. 13 on the kernel) | dryden:AMPLITUDE (m/s).
+struct WindCase {
+  enum Kind { kNone, kOptimal, kDryden } kind = kNone;
+  // Dryden: the gusts' amplitude A in m/s; each component's intensity is sigma = A / 3, so
+  // 99.7 % of the samples lie within +-A (A = 3 m/s is Table 3's disturbance box).
+  double amplitude = 0.0;
+};
+absl::StatusOr<WindCase> ParseWindCase(absl::string_view text);
+std::string WindCaseName(const WindCase& wind);
+
+struct FlightConfig {
+  WindCase wind;
+  double duration = 100.0;            // s
+  std::uint64_t seed = 1;             // sensors and turbulence
+  double plant_dt = 1e-4;             // delta_s, s
+  double record_period = 0.02;        // s between trajectory samples
+  bool perfect_measurements = false;  // true: controllers see the plant's state, no EKF
+  // Initial trim (h m, V_K m/s); NaN: the kernel's best (h, V_K), as in section 6.2.
+  double initial_h = std::numeric_limits<double>::quiet_NaN();
+  double initial_v_k = std::numeric_limits<double>::quiet_NaN();
+  ViabilityControllerConfig viability;
+  NdiOptions ndi;
+  SensorConfig sensors;
+};
+
+struct FlightSample {
+  double time = 0;
+  aircraft::ReducedState truth, estimate;
+  ViabilityDecision decision;  // the commands in force
+  Vec3 wind_b = Vec3::Zero();  // m/s
+  double value = 0;            // L^h[V] at the true state: <= 0 inside the kernel
+};
+
+struct FlightSummary {
+  double initial_h = 0, initial_v_k = 0, initial_value = 0;
+  double max_value = 0, time_of_max_value = 0;
+  double time_outside = 0;  // s with V > 0 (at the recorded samples)
+  bool left_kernel = false;
+  double max_alpha_error = 0, max_mu_error = 0;  // |estimate - truth|, rad
+  double wall_seconds = 0;
+  int64_t plant_steps = 0;
+  int64_t feedback_queries = 0;
+};
+
+struct FlightResult {
+  FlightConfig config;
+  std::string kernel;  // where the kernel came from
+  std::vector<FlightSample> samples;
+  FlightSummary summary;
+};
+
+// The trimmed level flight with the lowest value over the kernel's (h, V_K) box (a grid of
+// trims 4x finer than the kernel's nodes is searched; gamma = chi = mu = 0).
+struct BestTrim {
+  double h = 0, v_k = 0, value = 0;
+};
+absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Aircraft& aircraft,
+                                      int nodes_per_axis = 25);
+
+// progress(t) is called once per simulated second.
+absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kernel,
+                                 const std::function<void(double)>& progress = {});
+
+// The trajectory as CSV (one row per sample; units in the header).
+absl::Status WriteTrajectoryCsv(const FlightResult& result, const std::string& path);
+
+}  // namespace viab::sim
+
+#endif  // VIAB_SIM_FLIGHT_FLIGHT_H_
