@@ -1,1 +1,13 @@
-# viab_client and viabctl (coming).
+# viab_client (a typed client of viabd, for viabctl, the simulator and other programs) and
+# viabctl, the command-line client.
+find_package(gRPC CONFIG REQUIRED)
+
+add_library(viab_client viab_client.cc)
+target_include_directories(viab_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(viab_client
+  PUBLIC viab_proto viab_grpc_proto absl::status absl::statusor
+  PRIVATE gRPC::grpc++ absl::strings viab_warnings)
+
+add_executable(viabctl viabctl.cc)
+target_link_libraries(viabctl PRIVATE viab_client viab_plot CLI11::CLI11 absl::strings
+                                      absl::str_format viab_warnings)
