@@ -248,7 +248,12 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
       estimate = measurement.x;
     }
     if (viability_due) {
-      absl::StatusOr<ViabilityDecision> d = viability->Decide(estimate);
+      aircraft::ReducedState query = estimate;
+      if (config.attitude_from_reference_model) {
+        query.alpha_k = ndi->signals().attitude_rm[0];
+        query.mu_k = ndi->signals().attitude_rm[2];
+      }
+      absl::StatusOr<ViabilityDecision> d = viability->Decide(query);
       if (!d.ok()) {
         return absl::Status(
             d.status().code(),

@@ -46,6 +46,11 @@ struct FlightConfig {
   double plant_dt = 1e-4;             // delta_s, s
   double record_period = 0.02;        // s between trajectory samples
   bool perfect_measurements = false;  // true: controllers see the plant's state, no EKF
+  // The kernel's alpha_K and mu_K are the NDI reference model's states (eq. 14: alpha_K,RM,
+  // mu_K,RM; the reference model is the interface between the reduced model and the
+  // simulator, section 4), so eq. (12) is evaluated there and "keep the current value" holds
+  // the reference model still. false: use the estimated aircraft angles instead.
+  bool attitude_from_reference_model = true;
   // Initial trim (h m, V_K m/s); NaN: the kernel's best (h, V_K), as in section 6.2.
   double initial_h = std::numeric_limits<double>::quiet_NaN();
   double initial_v_k = std::numeric_limits<double>::quiet_NaN();
