@@ -6,3 +6,7 @@ target_link_libraries(sixdof_bench PRIVATE viab_sixdof benchmark::benchmark viab
 
 add_executable(ekf_bench ekf_bench.cc)
 target_link_libraries(ekf_bench PRIVATE viab_ekf benchmark::benchmark viab_warnings)
+
+add_executable(flight_bench flight_bench.cc)
+target_link_libraries(flight_bench PRIVATE viab_flight viab_reduced_model benchmark::benchmark
+                                           viab_warnings)
