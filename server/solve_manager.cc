@@ -64,6 +64,11 @@ void SolveManager::Persist(const std::shared_ptr<Entry>& entry) {
   }
 }
 
+bool SolveManager::HasCheckpoint(const Entry& e) const {
+  std::error_code ec;
+  return !e.record.checkpoint_path.empty() || fs::exists(CheckpointPath(e.record.job.id()), ec);
+}
+
 absl::Status SolveManager::Recover() {
   absl::StatusOr<std::vector<JobRecord>> rows = jobs_->List();
   if (!rows.ok()) return rows.status();
@@ -87,8 +92,8 @@ absl::Status SolveManager::Recover() {
           job.set_state(v1::QUEUED);
           std::fprintf(stderr, "viabd: job %s was running when the server stopped; re-queued%s\n",
                        job.id().c_str(),
-                       e->record.checkpoint_path.empty() ? " from scratch (no checkpoint)"
-                                                         : " to resume from its checkpoint");
+                       HasCheckpoint(*e) ? " to resume from its checkpoint"
+                                         : " from scratch (no checkpoint)");
         }
         changed.push_back(e);
       }
@@ -132,8 +137,11 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
   // the job exists, so a bad spec is the caller's error and never a FAILED job.
   absl::StatusOr<Problem> problem = BuildJobProblem(json, options_.threads);
   if (!problem.ok()) {
-    return absl::Status(problem.status().code(),
-                        absl::StrCat("spec: ", problem.status().message()));
+    // An unknown model is the spec's fault here, not a missing resource of the server.
+    const absl::StatusCode code = problem.status().code() == absl::StatusCode::kNotFound
+                                      ? absl::StatusCode::kInvalidArgument
+                                      : problem.status().code();
+    return absl::Status(code, absl::StrCat("spec: ", problem.status().message()));
   }
   auto e = std::make_shared<Entry>();
   {
@@ -269,6 +277,10 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     spec_json = e->record.job.spec_json();
     checkpoint_path = e->record.checkpoint_path;
   }
+  // The file may be newer than the row: a crash between writing a checkpoint and recording
+  // it leaves the file (written atomically, so whole) and the old row.
+  std::error_code exists_ec;
+  if (fs::exists(CheckpointPath(id), exists_ec)) checkpoint_path = CheckpointPath(id);
   absl::StatusOr<Problem> problem = BuildJobProblem(spec_json, options_.threads);
   if (!problem.ok()) {
     Finish(e, v1::FAILED, absl::StrCat("spec: ", problem.status().message()));

@@ -77,6 +77,7 @@ class SolveManager {
   void Finish(const std::shared_ptr<Entry>& entry, v1::JobState state, const std::string& error);
   void Persist(const std::shared_ptr<Entry>& entry);
   std::string CheckpointPath(const std::string& id) const;
+  bool HasCheckpoint(const Entry& e) const;
 
   KernelStore* const kernels_;
   JobStore* const jobs_;

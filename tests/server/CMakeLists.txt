@@ -1,1 +1,16 @@
-# Server tests (coming).
+# viabd end to end on loopback (label server): a real server process started by the test.
+find_package(gRPC CONFIG REQUIRED)
+add_executable(server_test server_test.cc)
+target_link_libraries(server_test PRIVATE viab_client viab_solver viab_grpc_proto gRPC::grpc++
+                                          GTest::gtest_main viab_warnings)
+target_compile_definitions(server_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                               VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(server_test viabd)
+add_test(NAME server_api COMMAND server_test --gtest_filter=ServerApi.*)
+add_test(NAME server_lifecycle COMMAND server_test --gtest_filter=ServerLifecycle.*)
+add_test(NAME server_node_client
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node_client_test.sh $<TARGET_FILE:viabd>
+                 $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(server_api server_lifecycle server_node_client
+                     PROPERTIES LABELS server TIMEOUT 120)
+set_tests_properties(server_node_client PROPERTIES SKIP_RETURN_CODE 77)

@@ -1,0 +1,468 @@
+// viabd end to end: a real server process on loopback, driven through viab_client.
+//   ServerApi        solve through SubmitSolve/WatchJob, list/get/value/feedback against the
+//                    kernel file read locally, every bad input with its code (and the server
+//                    still answering), the bearer token, Download of a > 4 MB kernel.
+//   ServerLifecycle  8 clients at 50 Hz feedback while a solve runs, deadlines, kill -9 in a
+//                    solve and restart (store and jobs intact, the job resumed), SIGTERM drain.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "client/viab_client.h"
+#include "grpcpp/grpcpp.h"
+#include "gtest/gtest.h"
+#include "solver/kernel_io.h"
+#include "solver/models/examples.h"
+#include "solver/problem.h"
+#include "tests/server/server_process.h"
+#include "viab/v1/solve_service.grpc.pb.h"
+
+namespace viab {
+namespace {
+
+using client::ClientOptions;
+using client::FeedbackQuery;
+using client::ViabClient;
+using testing::ServerProcess;
+
+constexpr char kToken[] = "test-token";
+
+v1::ProblemSpec DoubleIntegratorSpec() {
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(
+      testing::ReadFile(std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
+  EXPECT_TRUE(spec.ok()) << spec.status();
+  return *spec;
+}
+
+// 1201 x 1201 nodes: a 5.8 MB value array, over gRPC's 4 MB default message limit.
+v1::ProblemSpec BigSpec(uint64_t max_iterations) {
+  v1::ProblemSpec spec = DoubleIntegratorSpec();
+  for (v1::Axis& a : *spec.mutable_axes()) a.set_nodes(1201);
+  spec.mutable_solver()->set_max_iterations(max_iterations);
+  spec.mutable_solver()->set_tolerance(1e-12);
+  return spec;
+}
+
+std::unique_ptr<ViabClient> Connect(const std::string& target, const std::string& token) {
+  ClientOptions o;
+  o.target = target;
+  o.token = token;
+  auto c = ViabClient::Connect(o);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return *std::move(c);
+}
+
+absl::StatusOr<v1::Job> SolveAndWait(ViabClient& c, const v1::ProblemSpec& spec,
+                                     const std::string& name, int* updates = nullptr) {
+  absl::StatusOr<v1::Job> job = c.SubmitSolve(spec, name);
+  if (!job.ok()) return job.status();
+  return c.WatchJob(job->id(), [&](const v1::Job&) {
+    if (updates) ++*updates;
+  });
+}
+
+// Waits until pred(job) or the timeout; returns the last snapshot.
+v1::Job WaitFor(ViabClient& c, const std::string& id,
+                const std::function<bool(const v1::Job&)>& pred, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  v1::Job last;
+  while (std::chrono::steady_clock::now() < end) {
+    absl::StatusOr<v1::Job> j = c.GetJob(id);
+    if (j.ok()) {
+      last = *j;
+      if (pred(last)) return last;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return last;
+}
+
+class ServerApi : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    RegisterExampleModels();
+    store_ = new std::string(testing::TempDir("api"));
+    server_ =
+        new ServerProcess(*store_, {"--token", kToken, "--max-batch", "64", "--threads", "2"});
+    ASSERT_TRUE(server_->Start()) << server_->Log();
+    client_ = Connect(server_->target(), kToken).release();
+    int updates = 0;
+    absl::StatusOr<v1::Job> job = SolveAndWait(*client_, DoubleIntegratorSpec(), "di", &updates);
+    ASSERT_TRUE(job.ok()) << job.status();
+    ASSERT_EQ(job->state(), v1::SUCCEEDED) << job->error();
+    EXPECT_GE(updates, 2);  // at least the QUEUED/RUNNING snapshot and the final one
+    absl::StatusOr<Kernel> k = ReadKernel(*store_ + "/di.h5");
+    ASSERT_TRUE(k.ok()) << k.status();
+    local_ = new Kernel(*std::move(k));
+  }
+  static void TearDownTestSuite() {
+    delete client_;
+    delete server_;
+    delete local_;
+    std::filesystem::remove_all(*store_);
+    delete store_;
+  }
+  // Every bad call must leave the server answering.
+  static void ExpectServing() {
+    absl::StatusOr<std::vector<double>> v = client_->Value("di", {{0, 0}});
+    ASSERT_TRUE(v.ok()) << v.status();
+    EXPECT_EQ(client_->Health().value_or(""), "SERVING");
+  }
+
+  static std::string* store_;
+  static ServerProcess* server_;
+  static ViabClient* client_;
+  static Kernel* local_;
+};
+std::string* ServerApi::store_;
+ServerProcess* ServerApi::server_;
+ViabClient* ServerApi::client_;
+Kernel* ServerApi::local_;
+
+TEST_F(ServerApi, ListsAndDescribesTheSolvedKernel) {
+  auto list = client_->ListKernels();
+  ASSERT_TRUE(list.ok()) << list.status();
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_EQ((*list)[0].name(), "di");
+  EXPECT_EQ((*list)[0].dims(), 2u);
+  EXPECT_EQ((*list)[0].nodes(), 101u * 101u);
+  auto info = client_->GetKernel("di");
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->model(), "double_integrator");
+  ASSERT_EQ(info->axes_size(), 2);
+  EXPECT_EQ(info->axes(0).name(), "x");
+  EXPECT_EQ(info->axes(1).unit(), "m/s");
+  EXPECT_EQ(info->stats().stop_reason(), "converged");
+  EXPECT_TRUE(info->complete());
+  EXPECT_NE(info->spec_json().find("double_integrator"), std::string::npos);
+  ASSERT_EQ(info->controls_size(), 1);
+  EXPECT_EQ(info->controls(0).values_size(), 2);
+}
+
+TEST_F(ServerApi, ValueAndFeedbackAgreeWithTheKernelFile) {
+  auto model = ModelRegistry::Global().Create("double_integrator", local_->parameters);
+  ASSERT_TRUE(model.ok());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> d(-1.1, 1.1);
+  std::vector<std::vector<double>> states;
+  std::vector<FeedbackQuery> queries;
+  for (int i = 0; i < 50; ++i) {
+    states.push_back({d(rng), d(rng)});
+    queries.push_back({states.back(), 0.05, {}, {}});
+  }
+  auto values = client_->Value("di", states);
+  ASSERT_TRUE(values.ok()) << values.status();
+  auto answers = client_->Feedback("di", queries);
+  ASSERT_TRUE(answers.ok()) << answers.status();
+  for (size_t i = 0; i < states.size(); ++i) {
+    EXPECT_DOUBLE_EQ((*values)[i], local_->Value(states[i]));
+    auto r = ComputeFeedback(*local_, **model, states[i], 0.05);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ((*answers)[i].u, r->u);
+    EXPECT_EQ((*answers)[i].v, r->v);
+    EXPECT_DOUBLE_EQ((*answers)[i].minmax, r->minmax);
+    EXPECT_DOUBLE_EQ((*answers)[i].maxmin, r->maxmin);
+  }
+  // The caller's own candidate sets: only u = 0 leaves nothing to choose.
+  auto own = client_->Feedback("di", {{{0.5, 0.2}, 0.05, {{0.0}}, {{-0.5, 0.0, 0.5}}}});
+  ASSERT_TRUE(own.ok()) << own.status();
+  EXPECT_EQ((*own)[0].u, std::vector<double>{0.0});
+}
+
+TEST_F(ServerApi, FeedbackStreamAnswersInOrder) {
+  auto stream = client_->OpenFeedbackStream("di");
+  ASSERT_TRUE(stream.ok()) << stream.status();
+  for (int i = 0; i < 20; ++i) {
+    const double x = -0.9 + 0.09 * i;
+    auto r = (*stream)->Query({{{x, 0.0}, 0.05, {}, {}}});
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_DOUBLE_EQ((*r)[0].value, local_->Value(std::vector<double>{x, 0.0}));
+  }
+  EXPECT_TRUE((*stream)->Close().ok());
+  // A bad request ends the stream with its code.
+  auto bad = client_->OpenFeedbackStream("di");
+  ASSERT_TRUE(bad.ok());
+  auto r = (*bad)->Query({{{0.0}, 0.05, {}, {}}});
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  ExpectServing();
+}
+
+TEST_F(ServerApi, BadInputsGetTheirCodeAndTheServerStillServes) {
+  const double nan = std::nan(""), inf = INFINITY;
+  struct Case {
+    const char* what;
+    std::function<absl::Status()> call;
+    absl::StatusCode code;
+    const char* field;
+  };
+  std::vector<std::vector<double>> too_many(65, std::vector<double>{0, 0});
+  v1::ProblemSpec no_axes = DoubleIntegratorSpec();
+  no_axes.clear_axes();
+  v1::ProblemSpec bad_model = DoubleIntegratorSpec();
+  bad_model.set_model("no_such_model");
+  v1::ProblemSpec huge = DoubleIntegratorSpec();
+  for (v1::Axis& a : *huge.mutable_axes()) a.set_nodes(20000);
+  huge.mutable_solver()->set_memory_budget_mib(16);
+  v1::ProblemSpec bad_nodes = DoubleIntegratorSpec();
+  bad_nodes.mutable_axes(0)->set_nodes(1);
+  const std::vector<Case> cases = {
+      {"state dimension", [&] { return client_->Value("di", {{0.0}}).status(); },
+       absl::StatusCode::kInvalidArgument, "states[0].x"},
+      {"NaN",
+       [&] {
+         return client_->Value("di", {{0, 0}, {0, nan}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "states[1].x[1]"},
+      {"Inf",
+       [&] {
+         return client_->Value("di", {{inf, 0}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "states[0].x[0]"},
+      {"batch over the limit", [&] { return client_->Value("di", too_many).status(); },
+       absl::StatusCode::kInvalidArgument, "states: batch of 65"},
+      {"empty batch", [&] { return client_->Value("di", {}).status(); },
+       absl::StatusCode::kInvalidArgument, "states"},
+      {"unknown kernel",
+       [&] {
+         return client_->Value("nope", {{0, 0}}).status();
+       },
+       absl::StatusCode::kNotFound, "nope"},
+      {"unknown kernel (info)", [&] { return client_->GetKernel("nope").status(); },
+       absl::StatusCode::kNotFound, "nope"},
+      {"feedback dimension",
+       [&] {
+         return client_->Feedback("di", {{{0, 0, 0}, 0.1, {}, {}}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries[0].state.x"},
+      {"feedback NaN",
+       [&] {
+         return client_->Feedback("di", {{{nan, 0}, 0.1, {}, {}}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries[0].state.x[0]"},
+      {"feedback tau",
+       [&] {
+         return client_->Feedback("di", {{{0, 0}, -1, {}, {}}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries[0].tau"},
+      {"feedback candidates",
+       [&] {
+         return client_->Feedback("di", {{{0, 0}, 0.1, {{1}, {2}}, {}}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries[0].controls"},
+      {"feedback empty candidates",
+       [&] {
+         return client_->Feedback("di", {{{0, 0}, 0.1, {{}}, {}}}).status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries[0].controls[0].values"},
+      {"feedback batch",
+       [&] {
+         return client_->Feedback("di", std::vector<FeedbackQuery>(65, {{0, 0}, 0.1, {}, {}}))
+             .status();
+       },
+       absl::StatusCode::kInvalidArgument, "queries: batch of 65"},
+      {"feedback unknown kernel",
+       [&] {
+         return client_->Feedback("x", {{{0, 0}, 0.1, {}, {}}}).status();
+       },
+       absl::StatusCode::kNotFound, "'x'"},
+      {"spec without axes", [&] { return client_->SubmitSolve(no_axes, "a").status(); },
+       absl::StatusCode::kInvalidArgument, "axes"},
+      {"spec with unknown model", [&] { return client_->SubmitSolve(bad_model, "b").status(); },
+       absl::StatusCode::kInvalidArgument, "model"},
+      {"spec with one node", [&] { return client_->SubmitSolve(bad_nodes, "c").status(); },
+       absl::StatusCode::kInvalidArgument, "axes[0].nodes"},
+      {"spec over the memory budget", [&] { return client_->SubmitSolve(huge, "d").status(); },
+       absl::StatusCode::kResourceExhausted, "memory_budget_mib"},
+      {"bad kernel name",
+       [&] { return client_->SubmitSolve(DoubleIntegratorSpec(), "../x").status(); },
+       absl::StatusCode::kInvalidArgument, "name"},
+      {"slice axis", [&] { return client_->GetSlice("di", "x", "zz", {}).status(); },
+       absl::StatusCode::kInvalidArgument, "zz"},
+      {"unknown job", [&] { return client_->GetJob("999").status(); }, absl::StatusCode::kNotFound,
+       "999"},
+      {"download unknown", [&] { return client_->Download("nope", *store_ + "/../x.h5").status(); },
+       absl::StatusCode::kNotFound, "nope"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    absl::Status s = c.call();
+    EXPECT_EQ(s.code(), c.code) << s;
+    EXPECT_NE(s.message().find(c.field), std::string::npos) << s;
+    ExpectServing();
+  }
+  // None of the refused specs became a job.
+  auto jobs = client_->ListJobs();
+  ASSERT_TRUE(jobs.ok());
+  for (const v1::Job& j : *jobs) EXPECT_NE(j.state(), v1::FAILED) << j.error();
+}
+
+TEST_F(ServerApi, MutatingCallsNeedTheToken) {
+  for (const std::string token : {"", "wrong"}) {
+    SCOPED_TRACE(token);
+    auto anon = Connect(server_->target(), token);
+    EXPECT_EQ(anon->SubmitSolve(DoubleIntegratorSpec(), "x").status().code(),
+              absl::StatusCode::kUnauthenticated);
+    EXPECT_EQ(anon->CancelJob("1").status().code(), absl::StatusCode::kUnauthenticated);
+    EXPECT_EQ(anon->DeleteKernel("di").code(), absl::StatusCode::kUnauthenticated);
+    // Queries need none.
+    EXPECT_TRUE(anon->Value("di", {{0, 0}}).ok());
+    EXPECT_TRUE(anon->ListJobs().ok());
+  }
+  EXPECT_TRUE(client_->GetKernel("di").ok());  // not deleted
+}
+
+TEST_F(ServerApi, DownloadReassemblesABigKernelAndDeleteRemovesIt) {
+  absl::StatusOr<v1::Job> job = SolveAndWait(*client_, BigSpec(20), "big");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_EQ(job->state(), v1::SUCCEEDED) << job->error();
+  const std::string stored = *store_ + "/big.h5";
+  ASSERT_GT(std::filesystem::file_size(stored), uint64_t{4} << 20);
+  const std::string out = *store_ + ".download.h5";
+  int chunks = 0;
+  auto bytes = client_->Download("big", out, [&](uint64_t, uint64_t) { ++chunks; });
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  EXPECT_EQ(*bytes, std::filesystem::file_size(stored));
+  EXPECT_GE(chunks, 5);  // 1 MiB chunks
+  EXPECT_TRUE(testing::ReadFile(out) == testing::ReadFile(stored)) << "files differ";
+  std::filesystem::remove(out);
+
+  ASSERT_TRUE(client_->DeleteKernel("big").ok());
+  EXPECT_FALSE(std::filesystem::exists(stored));
+  EXPECT_EQ(client_->GetKernel("big").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->DeleteKernel("big").code(), absl::StatusCode::kNotFound);
+}
+
+// The lifecycle: one server, restarted on the same store.
+TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
+  RegisterExampleModels();
+  const std::string store = testing::TempDir("life");
+  const std::vector<std::string> args = {"--token", kToken, "--threads", "1", "--checkpoint-every",
+                                         "1"};
+  auto server = std::make_unique<ServerProcess>(store, args);
+  ASSERT_TRUE(server->Start()) << server->Log();
+  auto c = Connect(server->target(), kToken);
+  auto di = SolveAndWait(*c, DoubleIntegratorSpec(), "di");
+  ASSERT_TRUE(di.ok() && di->state() == v1::SUCCEEDED) << di.status();
+
+  // A solve that runs until cancelled (tolerance 1e-12 on 1.4 M nodes).
+  auto long_job = c->SubmitSolve(BigSpec(0), "long");
+  ASSERT_TRUE(long_job.ok()) << long_job.status();
+  const std::string id = long_job->id();
+  WaitFor(
+      *c, id, [](const v1::Job& j) { return j.state() == v1::RUNNING; }, 10);
+
+  // 8 clients at 50 Hz for 5 s while it runs.
+  {
+    std::atomic<int> errors{0};
+    std::vector<std::vector<double>> latencies(8);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 8; ++t) {
+      threads.emplace_back([&, t] {
+        auto mine = Connect(server->target(), "");
+        std::mt19937 rng(t);
+        std::uniform_real_distribution<double> d(-1, 1);
+        auto next = std::chrono::steady_clock::now();
+        for (int i = 0; i < 250; ++i) {
+          next += std::chrono::milliseconds(20);
+          const auto t0 = std::chrono::steady_clock::now();
+          auto r = mine->Feedback("di", {{{d(rng), d(rng)}, 0.05, {}, {}}});
+          latencies[t].push_back(
+              std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0)
+                  .count());
+          if (!r.ok()) ++errors;
+          std::this_thread::sleep_until(next);
+        }
+      });
+    }
+    for (std::thread& th : threads) th.join();
+    std::vector<double> all;
+    for (auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
+    std::sort(all.begin(), all.end());
+    std::printf(
+        "load: %zu feedback calls from 8 clients at 50 Hz during a solve: p50 %.0f us, "
+        "p99 %.0f us, max %.0f us, %d errors\n",
+        all.size(), all[all.size() / 2], all[all.size() * 99 / 100], all.back(), errors.load());
+    EXPECT_EQ(errors.load(), 0);
+    EXPECT_EQ(all.size(), 2000u);
+  }
+
+  // Deadlines: a watch of a running job with a 300 ms deadline ends with DEADLINE_EXCEEDED.
+  {
+    auto channel = grpc::CreateChannel(server->target(), grpc::InsecureChannelCredentials());
+    auto stub = v1::SolveService::NewStub(channel);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(300));
+    v1::GetJobRequest req;
+    req.set_id(id);
+    auto reader = stub->WatchJob(&ctx, req);
+    v1::Job j;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (reader->Read(&j)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
+  }
+
+  // kill -9 once a checkpoint exists.
+  const std::string checkpoint = store + "/.jobs/" + id + ".checkpoint.h5";
+  for (int i = 0; i < 200 && !std::filesystem::exists(checkpoint); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(std::filesystem::exists(checkpoint)) << server->Log();
+  const uint64_t before = c->GetJob(id)->progress().iteration();
+  EXPECT_EQ(server->Kill(SIGKILL), -SIGKILL);
+
+  ASSERT_TRUE(server->Start()) << server->Log();
+  c = Connect(server->target(), kToken);
+  auto list = c->ListKernels();
+  ASSERT_TRUE(list.ok()) << list.status();
+  ASSERT_EQ(list->size(), 1u);  // di; "long" never finished
+  EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());
+  auto jobs = c->ListJobs();
+  ASSERT_TRUE(jobs.ok());
+  ASSERT_EQ(jobs->size(), 2u);
+  v1::Job resumed = WaitFor(
+      *c, id,
+      [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().iteration() > 0; },
+      20);
+  EXPECT_EQ(resumed.state(), v1::RUNNING) << resumed.error();
+  EXPECT_EQ(resumed.restarts(), 1u);
+  // The worker logs the resume once it has read and checked the checkpoint.
+  for (int i = 0; i < 200 && server->Log().find("job " + id + " resumes from") == std::string::npos;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_NE(server->Log().find("job " + id + " resumes from"), std::string::npos) << server->Log();
+  EXPECT_GT(resumed.progress().iteration(), 0u);
+  (void)before;
+
+  // SIGTERM drains: exit 0, the running job checkpointed and back to QUEUED for the next start.
+  EXPECT_EQ(server->Kill(SIGTERM), 0) << server->Log();
+  EXPECT_NE(server->Log().find("checkpointed at iteration"), std::string::npos) << server->Log();
+  ASSERT_TRUE(server->Start()) << server->Log();
+  c = Connect(server->target(), kToken);
+  v1::Job again = WaitFor(
+      *c, id, [](const v1::Job& j) { return j.state() == v1::RUNNING; }, 20);
+  EXPECT_EQ(again.state(), v1::RUNNING);
+  EXPECT_EQ(again.restarts(), 1u);  // a clean stop is no crash
+
+  auto cancelled = c->CancelJob(id);
+  ASSERT_TRUE(cancelled.ok()) << cancelled.status();
+  v1::Job end = WaitFor(
+      *c, id,
+      [](const v1::Job& j) {
+        return j.state() == v1::SUCCEEDED || j.state() == v1::FAILED || j.state() == v1::CANCELLED;
+      },
+      20);
+  EXPECT_EQ(end.state(), v1::CANCELLED);
+  EXPECT_FALSE(std::filesystem::exists(checkpoint));
+  EXPECT_EQ(c->CancelJob(id).status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(server->Kill(SIGTERM), 0);
+  std::filesystem::remove_all(store);
+}
+
+}  // namespace
+}  // namespace viab
