@@ -4,6 +4,7 @@
 //
 //   viabsim --kernel KERNEL.h5 [--wind none|optimal|dryden:A ...] [--duration 100] [--seed 1]
 //           [-o DIR] [--perfect-measurements] [--tau 0.2] [--initial-h M --initial-v M/S]
+//   viabsim --server HOST:PORT --kernel NAME [--token T] ...   (the kernel service, gRPC)
 //
 // Exit status: 0 every flight stayed inside the kernel (V <= 0 along the whole path), 1 some
 // flight left it, 2 bad input or a failure.
@@ -18,6 +19,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_format.h"
+#include "apps/viabsim/remote_kernel_oracle.h"
 #include "sim/flight/flight.h"
 #include "sim/flight/flight_plots.h"
 #include "sim/reduced/reduced_model.h"
@@ -73,8 +75,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> winds = {"none"};
   viab::sim::FlightConfig config;
   bool quiet = false;
-  app.add_option("--kernel", kernel_path, "kernel file (HDF5) of the reduced_aircraft model")
+  std::string server, token;
+  app.add_option("--kernel", kernel_path,
+                 "kernel file (HDF5) of the reduced_aircraft model, or with --server its name")
       ->required();
+  app.add_option("--server", server, "ask the kernel service at HOST:PORT instead of a file");
+  app.add_option("--token", token, "bearer token for the kernel service (if it needs one)");
   app.add_option("--wind", winds, "none | optimal | dryden:AMPLITUDE (m/s); repeat for several")
       ->capture_default_str();
   app.add_option("--duration", config.duration, "simulated seconds")
@@ -102,8 +108,15 @@ int main(int argc, char** argv) {
     if (!c.ok()) return viab::Fail(c.status());
     cases.push_back(*c);
   }
-  absl::StatusOr<std::unique_ptr<viab::sim::LocalKernelOracle>> kernel =
-      viab::sim::LocalKernelOracle::Open(kernel_path);
+  absl::StatusOr<std::unique_ptr<viab::sim::KernelOracle>> kernel;
+  if (server.empty()) {
+    kernel = viab::sim::LocalKernelOracle::Open(kernel_path);
+  } else {
+    viab::client::ClientOptions options;
+    options.target = server;
+    options.token = token;
+    kernel = viab::sim::RemoteKernelOracle::Connect(options, kernel_path);
+  }
   if (!kernel.ok()) return viab::Fail(kernel.status());
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
