@@ -7,7 +7,7 @@ target_compile_definitions(server_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
                                                VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_test viabd)
 add_test(NAME server_api COMMAND server_test --gtest_filter=ServerApi.*)
-add_test(NAME server_lifecycle COMMAND server_test --gtest_filter=ServerLifecycle.*)
+add_test(NAME server_lifecycle COMMAND server_test --gtest_filter=ServerLifecycle.*:ServerTls.*)
 add_test(NAME server_node_client
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node_client_test.sh $<TARGET_FILE:viabd>
                  $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <thread>
 
@@ -415,8 +416,12 @@ TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
   const uint64_t before = c->GetJob(id)->progress().iteration();
   EXPECT_EQ(server->Kill(SIGKILL), -SIGKILL);
 
+  // A corrupt file in the store is logged and skipped; the other kernels are served.
+  { std::ofstream(store + "/corrupt.h5") << "not a kernel"; }
   ASSERT_TRUE(server->Start()) << server->Log();
   c = Connect(server->target(), kToken);
+  EXPECT_NE(server->Log().find("skipping " + store + "/corrupt.h5"), std::string::npos)
+      << server->Log();
   auto list = c->ListKernels();
   ASSERT_TRUE(list.ok()) << list.status();
   ASSERT_EQ(list->size(), 1u);  // di; "long" never finished
@@ -462,6 +467,39 @@ TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
   EXPECT_EQ(c->CancelJob(id).status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(server->Kill(SIGTERM), 0);
   std::filesystem::remove_all(store);
+}
+
+// TLS with a self-signed certificate for 127.0.0.1: a client that trusts it gets answers,
+// a plaintext client gets none.
+TEST(ServerTls, ServesOverTlsWithTheConfiguredCertificate) {
+  if (std::system("command -v openssl >/dev/null") != 0) GTEST_SKIP() << "openssl not installed";
+  const std::string store = testing::TempDir("tls");
+  const std::string cert = store + ".crt", key = store + ".key";
+  const std::string cmd =
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost "
+      "-addext subjectAltName=IP:127.0.0.1 -keyout " +
+      key + " -out " + cert + " 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  ServerProcess server(store, {"--tls-cert", cert, "--tls-key", key});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  ClientOptions o;
+  o.target = server.target();
+  o.tls = true;
+  o.tls_ca_file = cert;
+  o.timeout_seconds = 5;
+  auto tls = ViabClient::Connect(o);
+  ASSERT_TRUE(tls.ok());
+  auto health = (*tls)->Health();
+  EXPECT_TRUE(health.ok()) << health.status();
+  EXPECT_EQ(health.value_or(""), "SERVING");
+  o.tls = false;
+  o.timeout_seconds = 2;
+  auto plain = ViabClient::Connect(o);
+  EXPECT_FALSE((*plain)->Health().ok());
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  std::filesystem::remove_all(store);
+  std::filesystem::remove(cert);
+  std::filesystem::remove(key);
 }
 
 }  // namespace
