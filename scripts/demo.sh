@@ -1,19 +1,40 @@
 #!/usr/bin/env bash
-# The main job: build, solve the shipped demo problem, show the result.
+# The main job: build; start the kernel service (viabd); solve the paper's game at demo
+# resolution through it; show the kernel (V at the trim point, slices); fly the 6-DOF simulator
+# (viabsim) against the served kernel in the paper's wind cases; show the flights.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
 out=${VIAB_DEMO_OUT:-out/demo}
-mkdir -p "$out"
-bin=build/apps/viabsolve/viabsolve
-echo "== solving examples/double_integrator.json"
-"$bin" examples/double_integrator.json -o "$out/double_integrator.h5"
-"$bin" slice "$out/double_integrator.h5" --x x --y y -o "$out/double_integrator.png"
-echo "== solving examples/air3d.json (finite horizon)"
-"$bin" examples/air3d.json -o "$out/air3d.h5"
-"$bin" slice "$out/air3d.h5" --x x --y y --at psi=3.14159 -o "$out/air3d_psi_pi.png"
-echo "== solving examples/reduced_aircraft_demo.json (the paper's game, demo resolution, 30 s horizon)"
-"$bin" examples/reduced_aircraft_demo.json -o "$out/reduced_aircraft.h5"
+mkdir -p "$out/store"
+viabsolve=build/apps/viabsolve/viabsolve
+viabctl=build/client/viabctl
+viabsim=build/apps/viabsim/viabsim
+
+echo "== two quick games in process (viabsolve): the double integrator and air3D"
+"$viabsolve" -q examples/double_integrator.json -o "$out/double_integrator.h5"
+"$viabsolve" slice "$out/double_integrator.h5" --x x --y y -o "$out/double_integrator.png"
+"$viabsolve" -q examples/air3d.json -o "$out/air3d.h5"
+"$viabsolve" slice "$out/air3d.h5" --x x --y y --at psi=3.14159 -o "$out/air3d_psi_pi.png"
+
+echo "== starting the kernel service (store $out/store, 127.0.0.1, a free port)"
+build/server/viabd --store "$out/store" --listen 127.0.0.1:0 >"$out/viabd.log" 2>&1 &
+viabd_pid=$!
+trap 'kill -TERM "$viabd_pid" 2>/dev/null || true' EXIT
+port=
+for _ in $(seq 1 100); do
+  port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$out/viabd.log" | head -1)
+  [ -n "$port" ] && break
+  sleep 0.1
+done
+[ -n "$port" ] || { echo "viabd did not start:"; cat "$out/viabd.log"; exit 1; }
+server=127.0.0.1:$port
+"$viabctl" --server "$server" health
+
+name=reduced_aircraft_demo
+echo "== solving examples/reduced_aircraft_demo.json through the service (a few minutes on 2 cores)"
+"$viabctl" --server "$server" --timeout 0 solve examples/reduced_aircraft_demo.json --name "$name" --wait
+"$viabctl" --server "$server" info "$name"
 trim=(h=9980 V_K=186 gamma_K=0 chi_K=0 alpha_K=2.357 mu_K=0 delta_T=84.36)
 at() {  # at [FREE_AXIS...]: --at AXIS=VALUE for every trim coordinate but the free axes
   for kv in "${trim[@]}"; do
@@ -21,10 +42,27 @@ at() {  # at [FREE_AXIS...]: --at AXIS=VALUE for every trim coordinate but the f
   done
 }
 echo -n "V at the paper's trim point (9980 m, 186 m/s, alpha 2.357 deg, delta_T 84.36 %): "
-"$bin" value "$out/reduced_aircraft.h5" $(at)
+"$viabctl" --server "$server" value "$name" $(at)
 for pair in "h V_K" "gamma_K alpha_K" "chi_K mu_K" "V_K delta_T"; do
   set -- $pair
-  "$bin" slice "$out/reduced_aircraft.h5" --x "$1" --y "$2" $(at "$1" "$2") -o "$out/reduced_${1}_${2}.png"
+  "$viabctl" --server "$server" slice "$name" --x "$1" --y "$2" $(at "$1" "$2") \
+    --png "$out/reduced_${1}_${2}.png"
 done
+"$viabctl" --server "$server" download "$name" -o "$out/reduced_aircraft.h5"
+
+echo "== flying the simulator against the served kernel (100 s each; EKF, NDI, eq. 12 at 50 Hz)"
+status=0
+"$viabsim" --server "$server" --kernel "$name" --wind none --wind optimal --wind dryden:3 \
+  --wind dryden:12 --duration 100 -o "$out/flight" || status=$?
+if [ "$status" -eq 1 ]; then
+  echo "(some flights left the kernel: see docs/simulator.md, 'Results', for why)"
+elif [ "$status" -ne 0 ]; then
+  exit "$status"
+fi
+
+kill -TERM "$viabd_pid"
+wait "$viabd_pid" || true
+trap - EXIT
 echo
-echo "Results in $out/: kernel files (*.h5, open with h5py or MATLAB h5read) and slices (*.png)."
+echo "Results in $out/: kernels (*.h5 and store/, open with h5py or MATLAB h5read), slices"
+echo "(*.png), flights in $out/flight/ (trajectory_*.csv, flight_*.png = the paper's Figs. 8-14)."
