@@ -14,3 +14,7 @@ add_test(NAME server_node_client
 set_tests_properties(server_api server_lifecycle server_node_client
                      PROPERTIES LABELS server TIMEOUT 120)
 set_tests_properties(server_node_client PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME server_viabctl
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viabctl_test.sh $<TARGET_FILE:viabd>
+                 $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(server_viabctl PROPERTIES LABELS server TIMEOUT 120)

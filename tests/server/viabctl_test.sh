@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# viabctl against a real viabd on a free loopback port: every subcommand, --json, and the exit
+# status and message of errors. Usage: viabctl_test.sh VIABD VIABCTL SOURCE_DIR
+set -euo pipefail
+viabd=$1 viabctl=$2 src=$3
+work=$(mktemp -d)
+pid=
+cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null && wait "$pid" 2>/dev/null; rm -rf "$work"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; [ -f "$work/viabd.log" ] && cat "$work/viabd.log"; exit 1; }
+
+mkdir "$work/store"
+"$viabd" --store "$work/store" --listen 127.0.0.1:0 --port-file "$work/port" --token tok \
+  --threads 1 >"$work/viabd.log" 2>&1 &
+pid=$!
+for _ in $(seq 100); do [ -s "$work/port" ] && break; sleep 0.1; done
+[ -s "$work/port" ] || fail "viabd did not start"
+ctl() { "$viabctl" --server "127.0.0.1:$(cat "$work/port")" "$@"; }
+
+[ "$(ctl health)" = SERVING ] || fail health
+ctl --json health | grep -q '"status": "SERVING"' || fail "health --json"
+
+# Submitting without the token: UNAUTHENTICATED, exit 1.
+if ctl solve "$src/examples/double_integrator.json" --name di 2>"$work/err"; then fail "solve without token"; fi
+grep -q "viabctl: error: UNAUTHENTICATED" "$work/err" || fail "no UNAUTHENTICATED: $(cat "$work/err")"
+
+ctl --token tok solve "$src/examples/double_integrator.json" --name di --wait >"$work/out" 2>"$work/progress"
+grep -q "SUCCEEDED" "$work/out" || fail "solve --wait: $(cat "$work/out")"
+grep -q "RUNNING\|SUCCEEDED" "$work/progress" || fail "no progress lines"
+
+ctl kernels | grep -q "^di .*double_integrator" || fail kernels
+ctl --json kernels | grep -q '"name":"di"' || fail "kernels --json"
+ctl info di | grep -q "stopped: converged" || fail info
+ctl --json info di | grep -q '"model":"double_integrator"' || fail "info --json"
+ctl value di --at x=0 --at y=0 | grep -q "inside the kernel" || fail value
+ctl --json value di --at x=0.99 --at y=0.99 | grep -q '"inside": false' || fail "value --json"
+ctl feedback di --at x=0.5 --at y=0.2 --tau 0.05 | grep -q "u\* u *= -1" || fail feedback
+ctl --json feedback di --at x=0.5 --at y=0.2 | grep -q '"u": \[-1\]' || fail "feedback --json"
+ctl slice di --x x --y y --png "$work/s.png" >/dev/null || fail slice
+[ "$(head -c 4 "$work/s.png" | tail -c 3)" = PNG ] || fail "slice is not a PNG"
+ctl download di -o "$work/d.h5" >/dev/null || fail download
+cmp -s "$work/d.h5" "$work/store/di.h5" || fail "download differs from the store file"
+ctl jobs | grep -q "job 1 .*SUCCEEDED" || fail jobs
+ctl job 1 | grep -q SUCCEEDED || fail job
+ctl watch 1 | grep -q SUCCEEDED || fail watch
+ctl --json job 1 | grep -q '"state":"SUCCEEDED"' || fail "job --json"
+
+# Errors: the gRPC code and message, exit status 1.
+expect_error() {
+  local code=$1; shift
+  if ctl "$@" >/dev/null 2>"$work/err"; then fail "$* succeeded"; fi
+  grep -q "viabctl: error: $code" "$work/err" || fail "$*: expected $code, got $(cat "$work/err")"
+}
+expect_error NOT_FOUND info nope
+expect_error NOT_FOUND value nope --at x=0 --at y=0
+expect_error INVALID_ARGUMENT value di --at x=0
+expect_error INVALID_ARGUMENT value di --at x=0 --at y=0 --at z=1
+expect_error INVALID_ARGUMENT feedback di --at x=0 --at y=0 --tau 0
+expect_error INVALID_ARGUMENT slice di --x x --y q --png "$work/q.png"
+expect_error NOT_FOUND job 42
+expect_error FAILED_PRECONDITION --token tok cancel 1
+expect_error UNAUTHENTICATED delete di
+ctl --token tok delete di >/dev/null || fail delete
+expect_error NOT_FOUND info di
+echo "viabctl: all checks passed"
