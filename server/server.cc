@@ -1,5 +1,6 @@
 #include "server/server.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -71,6 +72,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   builder.AddListeningPort(options.listen, creds, &s->port_);
   builder.SetMaxReceiveMessageSize(64 << 20);
   builder.SetMaxSendMessageSize(64 << 20);
+  // The synchronous server's default of 2 pollers makes every burst of concurrent calls
+  // spawn and retire threads; keeping up to max_pollers alive measured 30-50 % more unary
+  // Feedback throughput with 16 clients on 2 cores (docs/performance.md).
+  builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS,
+                              std::max(2, options.max_pollers));
   builder.RegisterService(s->kernel_service_.get());
   builder.RegisterService(s->solve_service_.get());
   // Our own grpc.health.v1.Health rather than grpc::EnableDefaultHealthCheckService: the

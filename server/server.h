@@ -25,6 +25,7 @@ struct ServerOptions {
   int threads = 0;
   double checkpoint_seconds = 30;
   int max_batch = 4096;
+  int max_pollers = 16;           // gRPC polling threads kept alive (sync server)
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither
 };
