@@ -51,18 +51,24 @@ done
 "$viabctl" --server "$server" download "$name" -o "$out/reduced_aircraft.h5"
 
 echo "== flying the simulator against the served kernel (100 s each; EKF, NDI, eq. 12 at 50 Hz)"
-status=0
-"$viabsim" --server "$server" --kernel "$name" --wind none --wind optimal --wind dryden:3 \
-  --wind dryden:12 --duration 100 -o "$out/flight" || status=$?
-if [ "$status" -eq 1 ]; then
-  echo "(some flights left the kernel: see docs/simulator.md, 'Results', for why)"
-elif [ "$status" -ne 0 ]; then
-  exit "$status"
-fi
+# tau = 0.2 s is the paper's extrapolation step; 0.5 s damps Table 4's bang-bang chatter (the
+# paper: "the predictive simulation time step tau needs to be selected carefully").
+for tau in 0.2 0.5; do
+  echo "-- tau = $tau s"
+  status=0
+  "$viabsim" --server "$server" --kernel "$name" --wind none --wind optimal --wind dryden:3 \
+    --wind dryden:12 --duration 100 --tau "$tau" -o "$out/flight_tau$tau" || status=$?
+  if [ "$status" -eq 1 ]; then
+    echo "(some flights left the kernel: docs/simulator.md, 'Results', says why)"
+  elif [ "$status" -ne 0 ]; then
+    exit "$status"
+  fi
+done
 
 kill -TERM "$viabd_pid"
 wait "$viabd_pid" || true
 trap - EXIT
 echo
 echo "Results in $out/: kernels (*.h5 and store/, open with h5py or MATLAB h5read), slices"
-echo "(*.png), flights in $out/flight/ (trajectory_*.csv, flight_*.png = the paper's Figs. 8-14)."
+echo "(*.png), flights in $out/flight_tau0.2/ and $out/flight_tau0.5/ (trajectory_*.csv,"
+echo "flight_*.png = the paper's Figs. 8-14)."
