@@ -1,6 +1,7 @@
 #include "server/kernel_store.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -10,6 +11,19 @@
 namespace viab::server {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+FileStamp StampOf(const fs::path& p) {
+  std::error_code ec;
+  FileStamp s;
+  s.bytes = fs::file_size(p, ec);
+  const auto t = fs::last_write_time(p, ec);
+  s.mtime_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
+  return s;
+}
+
+}  // namespace
 
 absl::Status ValidateKernelName(const std::string& name) {
   if (name.empty()) return absl::InvalidArgumentError("name: required");
@@ -37,6 +51,7 @@ absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::st
   std::error_code ec;
   loaded->file_bytes = fs::file_size(path, ec);
   if (ec) loaded->file_bytes = 0;
+  loaded->stamp = StampOf(path);
   absl::StatusOr<std::unique_ptr<Dynamics>> model =
       registry.Create(kernel->model, kernel->parameters);
   if (!model.ok()) {
@@ -62,34 +77,66 @@ std::string KernelStore::PathOf(const std::string& name) const {
   return (fs::path(dir_) / (name + ".h5")).string();
 }
 
-absl::StatusOr<int> KernelStore::LoadAll() {
+absl::StatusOr<int> KernelStore::Rescan() {
+  std::lock_guard<std::mutex> scan_lock(scan_mu_);
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) return absl::InternalError(absl::StrCat("--store ", dir_, ": ", ec.message()));
   std::vector<fs::path> files;
   for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
     const fs::path& p = e.path();
+    // Dot files are the server's own (.jobs/) and WriteKernel's temporaries.
     if (e.is_regular_file() && p.extension() == ".h5" && p.filename().string()[0] != '.') {
       files.push_back(p);
     }
   }
   if (ec) return absl::InternalError(absl::StrCat("--store ", dir_, ": ", ec.message()));
   std::sort(files.begin(), files.end());
+  std::map<std::string, std::shared_ptr<const LoadedKernel>> current;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    current = kernels_;
+  }
   int loaded = 0;
+  std::map<std::string, bool> present;
   for (const fs::path& p : files) {
     const std::string name = p.stem().string();
+    present[name] = true;
+    const FileStamp stamp = StampOf(p);
+    auto known = current.find(name);
+    if (known != current.end() && known->second->stamp == stamp) continue;
+    auto failed = failed_.find(name);
+    if (failed != failed_.end() && failed->second == stamp) continue;
     if (!ValidateKernelName(name).ok()) {
       std::fprintf(stderr, "viabd: skipping %s: not a valid kernel name\n", p.c_str());
+      failed_[name] = stamp;
       continue;
     }
     absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string());
     if (!k.ok()) {
       std::fprintf(stderr, "viabd: skipping %s: %s\n", p.c_str(),
                    std::string(k.status().message()).c_str());
+      failed_[name] = stamp;
       continue;
     }
+    failed_.erase(name);
+    if (known != current.end()) std::fprintf(stderr, "viabd: reloaded %s\n", p.c_str());
     Swap(name, *std::move(k));
     ++loaded;
+  }
+  for (const auto& [name, k] : current) {
+    if (present.count(name)) continue;
+    std::fprintf(stderr, "viabd: %s is gone from the store; unloaded\n", k->path.c_str());
+    std::shared_ptr<const LoadedKernel> old;
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = kernels_.find(name);
+    if (it != kernels_.end() && it->second == k) {
+      old = std::move(it->second);
+      kernels_.erase(it);
+    }
+  }
+  for (auto it = failed_.begin(); it != failed_.end();) {
+    it = present.count(it->first) ? std::next(it) : failed_.erase(it);
   }
   return loaded;
 }
@@ -123,6 +170,7 @@ void KernelStore::Swap(const std::string& name, std::shared_ptr<const LoadedKern
 
 absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
   if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  std::lock_guard<std::mutex> scan_lock(scan_mu_);
   const std::string path = PathOf(name);
   if (absl::Status s = WriteKernel(kernel, path); !s.ok()) return s;
   // Loading back what was written verifies the file and builds the handle the same way a
@@ -134,6 +182,7 @@ absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
 }
 
 absl::Status KernelStore::Delete(const std::string& name) {
+  std::lock_guard<std::mutex> scan_lock(scan_mu_);
   std::shared_ptr<const LoadedKernel> old;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -22,10 +22,18 @@ namespace viab::server {
 
 // A kernel with what every query needs next to it: the model rebuilt from the registry with
 // the kernel's own parameters (the feedback must use the dynamics it was solved for).
+// What a rescan compares to tell a changed file from a known one.
+struct FileStamp {
+  int64_t mtime_ns = 0;
+  uint64_t bytes = 0;
+  bool operator==(const FileStamp& o) const { return mtime_ns == o.mtime_ns && bytes == o.bytes; }
+};
+
 struct LoadedKernel {
   std::string name;  // store name: the file name without ".h5"
   std::string path;
   uint64_t file_bytes = 0;
+  FileStamp stamp;
   float value_min = 0, value_max = 0;
   Kernel kernel;
   std::unique_ptr<Dynamics> model;
@@ -49,7 +57,13 @@ class KernelStore {
 
   // The source: loads every STORE/*.h5. A file that does not load is logged and skipped, so
   // one corrupt kernel does not take the others down. Returns the number loaded.
-  absl::StatusOr<int> LoadAll();
+  absl::StatusOr<int> LoadAll() { return Rescan(); }
+
+  // Brings the handles in line with the directory: loads files that are new or changed since
+  // they were loaded (a kernel copied in, or written by viabsolve), drops handles whose file
+  // is gone. A file that failed to load is retried only once it changes, so a corrupt file is
+  // logged once. Returns the number of kernels (re)loaded.
+  absl::StatusOr<int> Rescan();
 
   // NOT_FOUND naming the kernel when absent.
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> Get(const std::string& name) const;
@@ -64,6 +78,10 @@ class KernelStore {
   void Swap(const std::string& name, std::shared_ptr<const LoadedKernel> k);
 
   const std::string dir_;
+  // Serialises rescans with Put and Delete (held across their file I/O, never by a query), so
+  // a rescan cannot resurrect a kernel being deleted.
+  std::mutex scan_mu_;
+  std::map<std::string, FileStamp> failed_;  // guarded by scan_mu_
   mutable std::mutex mu_;  // guards kernels_ only; held for a map operation, never for I/O
   std::map<std::string, std::shared_ptr<const LoadedKernel>> kernels_;
 };

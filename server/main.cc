@@ -3,7 +3,8 @@
 //
 //   viabd --store DIR [--listen 127.0.0.1:50051] [--workers 1] [--threads 0]
 //         [--token TOKEN | --token-file FILE] [--tls-cert PEM --tls-key PEM]
-//         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--port-file FILE]
+//         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
+//         [--port-file FILE]
 //
 // SIGTERM / SIGINT drain: running jobs checkpoint, calls in flight finish (5 s grace), exit 0.
 #include <pthread.h>
@@ -46,6 +47,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-pollers", o.max_pollers, "gRPC polling threads kept alive")
       ->check(CLI::Range(2, 256))
+      ->capture_default_str();
+  app.add_option("--rescan-every", o.rescan_seconds,
+                 "seconds between scans of the store for new, changed or removed files (0: off)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the port listened on to this file");
   CLI11_PARSE(app, argc, argv);

@@ -1,6 +1,7 @@
 #include "server/server.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -87,13 +88,36 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen"));
   }
   s->manager_->Start();
+  s->rescan_seconds_ = options.rescan_seconds;
+  if (options.rescan_seconds > 0) s->rescanner_ = std::thread([p = s.get()] { p->RescanLoop(); });
   return s;
+}
+
+void Server::RescanLoop() {
+  std::unique_lock<std::mutex> lock(rescan_mu_);
+  while (!stopping_.load()) {
+    rescan_cv_.wait_for(lock, std::chrono::duration<double>(rescan_seconds_),
+                        [this] { return stopping_.load(); });
+    if (stopping_.load()) break;
+    lock.unlock();
+    // Loading happens here, off every RPC thread; queries keep their handles meanwhile.
+    absl::StatusOr<int> n = kernels_->Rescan();
+    if (!n.ok()) {
+      std::fprintf(stderr, "viabd: rescan: %s\n", std::string(n.status().message()).c_str());
+    }
+    lock.lock();
+  }
 }
 
 void Server::Shutdown(std::chrono::milliseconds grace) {
   if (shut_down_) return;
   shut_down_ = true;
-  stopping_.store(true);
+  {
+    std::lock_guard<std::mutex> lock(rescan_mu_);
+    stopping_.store(true);
+  }
+  rescan_cv_.notify_all();
+  if (rescanner_.joinable()) rescanner_.join();
   // Jobs first: each stops after its current sweep and writes a checkpoint while the server
   // still answers queries.
   manager_->Shutdown();

@@ -6,8 +6,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "absl/status/statusor.h"
 #include "grpcpp/server.h"
@@ -26,6 +29,7 @@ struct ServerOptions {
   double checkpoint_seconds = 30;
   int max_batch = 4096;
   int max_pollers = 16;           // gRPC polling threads kept alive (sync server)
+  double rescan_seconds = 5;      // how often the store directory is rescanned (0: only at start)
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither
 };
@@ -53,6 +57,12 @@ class Server {
   std::unique_ptr<SolveServiceImpl> solve_service_;
   std::unique_ptr<HealthServiceImpl> health_service_;
   std::unique_ptr<grpc::Server> server_;
+  void RescanLoop();
+
+  std::thread rescanner_;
+  std::mutex rescan_mu_;
+  std::condition_variable rescan_cv_;
+  double rescan_seconds_ = 0;
   int port_ = 0;
   int kernels_loaded_ = 0;
   bool shut_down_ = false;

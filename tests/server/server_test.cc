@@ -86,8 +86,8 @@ class ServerApi : public ::testing::Test {
   static void SetUpTestSuite() {
     RegisterExampleModels();
     store_ = new std::string(testing::TempDir("api"));
-    server_ =
-        new ServerProcess(*store_, {"--token", kToken, "--max-batch", "64", "--threads", "2"});
+    server_ = new ServerProcess(*store_, {"--token", kToken, "--max-batch", "64", "--threads", "2",
+                                          "--rescan-every", "0.2"});
     ASSERT_TRUE(server_->Start()) << server_->Log();
     client_ = Connect(server_->target(), kToken).release();
     int updates = 0;
@@ -298,6 +298,30 @@ TEST_F(ServerApi, BadInputsGetTheirCodeAndTheServerStillServes) {
   auto jobs = client_->ListJobs();
   ASSERT_TRUE(jobs.ok());
   for (const v1::Job& j : *jobs) EXPECT_NE(j.state(), v1::FAILED) << j.error();
+}
+
+// The store is a source: a kernel file copied in is served without a restart, one removed is
+// dropped, and a corrupt one is skipped while the others keep serving.
+TEST_F(ServerApi, PicksUpFilesAddedToAndRemovedFromTheStore) {
+  auto wait_for = [](const std::function<bool()>& pred) {
+    for (int i = 0; i < 100 && !pred(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return pred();
+  };
+  std::filesystem::copy_file(*store_ + "/di.h5", *store_ + "/copy.h5");
+  { std::ofstream(*store_ + "/junk.h5") << "not a kernel"; }
+  ASSERT_TRUE(wait_for([] { return client_->GetKernel("copy").ok(); })) << server_->Log();
+  auto v = client_->Value("copy", {{0, 0}});
+  ASSERT_TRUE(v.ok()) << v.status();
+  EXPECT_DOUBLE_EQ((*v)[0], local_->Value(std::vector<double>{0, 0}));
+  EXPECT_EQ(client_->GetKernel("junk").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(server_->Log().find("skipping " + *store_ + "/junk.h5"), std::string::npos);
+  std::filesystem::remove(*store_ + "/copy.h5");
+  std::filesystem::remove(*store_ + "/junk.h5");
+  EXPECT_TRUE(wait_for(
+      [] { return client_->GetKernel("copy").status().code() == absl::StatusCode::kNotFound; }));
+  ExpectServing();
 }
 
 TEST_F(ServerApi, MutatingCallsNeedTheToken) {
