@@ -18,3 +18,11 @@ add_test(NAME server_viabctl
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viabctl_test.sh $<TARGET_FILE:viabd>
                  $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(server_viabctl PROPERTIES LABELS server TIMEOUT 120)
+
+# The solve manager's restart rules, in-process.
+add_executable(solve_manager_test solve_manager_test.cc)
+target_link_libraries(solve_manager_test PRIVATE viab_server GTest::gtest_main viab_warnings)
+target_compile_definitions(solve_manager_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                                      VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME server_solve_manager COMMAND solve_manager_test)
+set_tests_properties(server_solve_manager PROPERTIES LABELS server TIMEOUT 120)
