@@ -154,6 +154,10 @@ class JobProgressView {
       std::fflush(stderr);
       dirty_ = true;
     } else {
+      // The final state is the caller's one line on stdout.
+      if (j.state() == v1::SUCCEEDED || j.state() == v1::FAILED || j.state() == v1::CANCELLED) {
+        return;
+      }
       auto now = std::chrono::steady_clock::now();
       if (now - last_ < std::chrono::seconds(1) && j.state() == last_state_) return;
       last_ = now;

@@ -161,6 +161,8 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
   job.set_state(v1::QUEUED);
   job.set_spec_json(json);
   job.set_created(Now());
+  job.mutable_progress()->set_eta_seconds(-1);  // not known yet (0 would read "done")
+  job.mutable_progress()->set_fraction_done(-1);
   if (absl::Status s = jobs_->Insert(e->record); !s.ok()) return s;
   if (name.empty()) {
     job.set_name(absl::StrCat("job-", job.id()));
