@@ -4,7 +4,7 @@
 //   viabd --store DIR [--listen 127.0.0.1:50051] [--workers 1] [--threads 0]
 //         [--token TOKEN | --token-file FILE] [--tls-cert PEM --tls-key PEM]
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
-//         [--port-file FILE]
+//         [--solve-nice 10] [--port-file FILE]
 //
 // SIGTERM / SIGINT drain: running jobs checkpoint, calls in flight finish (5 s grace), exit 0.
 #include <pthread.h>
@@ -47,6 +47,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-pollers", o.max_pollers, "gRPC polling threads kept alive")
       ->check(CLI::Range(2, 256))
+      ->capture_default_str();
+  app.add_option("--solve-nice", o.solve_nice,
+                 "niceness of solve threads, so that queries preempt sweeps (0: none)")
+      ->check(CLI::Range(0, 19))
       ->capture_default_str();
   app.add_option("--rescan-every", o.rescan_seconds,
                  "seconds between scans of the store for new, changed or removed files (0: off)")

@@ -46,6 +46,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   so.workers = options.workers;
   so.threads = options.threads;
   so.checkpoint_seconds = options.checkpoint_seconds;
+  so.nice = options.solve_nice;
   s->manager_ = std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so);
   if (absl::Status st = s->manager_->Recover(); !st.ok()) return st;
 

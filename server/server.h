@@ -29,6 +29,7 @@ struct ServerOptions {
   double checkpoint_seconds = 30;
   int max_batch = 4096;
   int max_pollers = 16;           // gRPC polling threads kept alive (sync server)
+  int solve_nice = 10;            // niceness of solve threads, so queries preempt sweeps
   double rescan_seconds = 5;      // how often the store directory is rescanned (0: only at start)
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither

@@ -1,5 +1,9 @@
 #include "server/solve_manager.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -250,6 +254,11 @@ void SolveManager::Finish(const std::shared_ptr<Entry>& e, v1::JobState state,
 }
 
 void SolveManager::WorkerLoop() {
+  // Solves run niced (the OpenMP threads a solve starts inherit it): on a small machine a
+  // query must preempt a sweep, not queue behind it.
+  if (options_.nice > 0) {
+    (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), options_.nice);
+  }
   for (;;) {
     std::shared_ptr<Entry> e;
     {

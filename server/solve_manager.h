@@ -35,6 +35,7 @@ struct SolveOptions {
   int threads = 0;                 // per solve, when the spec says 0 (0: all cores)
   double checkpoint_seconds = 30;  // between checkpoints of a running job
   int max_restarts = 3;
+  int nice = 10;  // scheduling niceness of the solve threads (0: as the server)
 };
 
 bool IsFinal(v1::JobState s);
