@@ -120,10 +120,12 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   rescan_cv_.notify_all();
   if (rescanner_.joinable()) rescanner_.join();
   // Jobs first: each stops after its current sweep and writes a checkpoint while the server
-  // still answers queries.
-  manager_->Shutdown();
-  server_->Shutdown(std::chrono::system_clock::now() + grace);
-  server_->Wait();
+  // still answers queries. A Start that failed half way leaves some of these null.
+  if (manager_) manager_->Shutdown();
+  if (server_) {
+    server_->Shutdown(std::chrono::system_clock::now() + grace);
+    server_->Wait();
+  }
 }
 
 Server::~Server() { Shutdown(std::chrono::milliseconds(0)); }

@@ -62,4 +62,11 @@ expect_error FAILED_PRECONDITION --token tok cancel 1
 expect_error UNAUTHENTICATED delete di
 ctl --token tok delete di >/dev/null || fail delete
 expect_error NOT_FOUND info di
+# viabd's own start-up errors: a message and exit 1 or 2, never a crash.
+rc=0; "$viabd" --store "$work/other" --listen 256.1.1.1:5 2>"$work/err" || rc=$?
+[ "$rc" = 1 ] && grep -q "viabd: error: --listen" "$work/err" || fail "bad --listen: rc $rc $(cat "$work/err")"
+rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" 2>"$work/err" || rc=$?
+[ "$rc" = 2 ] && grep -q "tls-key" "$work/err" || fail "--tls-cert alone: rc $rc $(cat "$work/err")"
+rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" --tls-key "$work/none.pem" 2>"$work/err" || rc=$?
+[ "$rc" = 2 ] && grep -q "cannot open" "$work/err" || fail "missing certificate: rc $rc $(cat "$work/err")"
 echo "viabctl: all checks passed"
