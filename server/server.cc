@@ -1,5 +1,9 @@
 #include "server/server.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -38,6 +42,15 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(options.store) / ".jobs", ec);
   if (ec) return absl::InternalError(absl::StrCat(options.store, "/.jobs: ", ec.message()));
+  // One server per store: two would both run the queued jobs. flock is released by the kernel
+  // when the process dies, so a kill -9 leaves no stale lock behind.
+  const std::string lock_path = (std::filesystem::path(options.store) / ".jobs" / "lock").string();
+  s->lock_fd_ = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (s->lock_fd_ < 0 || flock(s->lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    return absl::FailedPreconditionError(absl::StrCat("--store ", options.store,
+                                                      ": another viabd serves this store (",
+                                                      lock_path, " is locked)"));
+  }
   absl::StatusOr<std::unique_ptr<JobStore>> jobs =
       JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string());
   if (!jobs.ok()) return jobs.status();
@@ -128,6 +141,9 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   }
 }
 
-Server::~Server() { Shutdown(std::chrono::milliseconds(0)); }
+Server::~Server() {
+  Shutdown(std::chrono::milliseconds(0));
+  if (lock_fd_ >= 0) close(lock_fd_);
+}
 
 }  // namespace viab::server

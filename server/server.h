@@ -64,6 +64,7 @@ class Server {
   std::mutex rescan_mu_;
   std::condition_variable rescan_cv_;
   double rescan_seconds_ = 0;
+  int lock_fd_ = -1;
   int port_ = 0;
   int kernels_loaded_ = 0;
   bool shut_down_ = false;
