@@ -27,8 +27,9 @@ class ServerProcess {
 
   // Starts viabd and waits until it listens; false (and the log on stderr) otherwise.
   bool Start() {
-    const std::string port_file = store_ + ".port";
-    log_ = store_ + ".log";
+    // Inside the store as dot files (which the store ignores), so removing the store cleans up.
+    const std::string port_file = store_ + "/.viabd.port";
+    log_ = store_ + "/.viabd.log";
     std::filesystem::remove(port_file);
     std::vector<std::string> argv = {VIABD_PATH,    "--store",     store_,   "--listen",
                                      "127.0.0.1:0", "--port-file", port_file};
