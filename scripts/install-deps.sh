@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   libcairo2-dev fonts-dejavu-core libsqlite3-dev zlib1g-dev
   python3 python3-h5py python3-numpy
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

@@ -23,3 +23,4 @@ target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span
   PRIVATE OpenMP::OpenMP_CXX HDF5::HDF5 ZLIB::ZLIB viab_warnings viab_optimise)
 
+add_subdirectory(mpi)

@@ -58,6 +58,12 @@ class FastScheme : public Scheme {
   uint64_t horizon_steps() const override { return horizon_steps_; }
   int threads() const override { return threads_; }
   std::string Describe() const override { return description_; }
+  void ReadLayer(int k, float* out) const override {
+    ForLayer(k, [&](int64_t node, int64_t i) { out[i] = v_[kLanes + node]; });
+  }
+  void WriteLayer(int k, const float* in) override {
+    ForLayer(k, [&](int64_t node, int64_t i) { v_[kLanes + node] = in[i]; });
+  }
 
  private:
   struct Scratch {
@@ -80,6 +86,12 @@ class FastScheme : public Scheme {
                    SweepStats& st) const;
   void Hamiltonian(const float* row, Scratch& s) const;
   int64_t SpecOffset(int64_t line) const;
+  // Calls visit(internal node, index in the layer) for every node of layer k of grid axis 0.
+  template <typename Visit>
+  void ForLayer(int k, Visit visit) const;
+  bool Frozen(const int* idx) const {
+    return ghost_lines_ && (idx[cut_axis_] < first_updated_ || idx[cut_axis_] >= end_updated_);
+  }
 
   const Problem& p_;
   int threads_;
@@ -102,8 +114,14 @@ class FastScheme : public Scheme {
   std::vector<float> inv_h_;        // per internal axis
   std::vector<int> term_axis_;      // per term (state component): its internal axis
   std::vector<Boundary> boundary_;  // per internal axis
-  AlignedBuffer lane_index_;        // 0, 1, 2, ...: masks the lanes past a line's end
-  std::vector<float> exit_;         // per internal axis
+  // 1 for the lanes a line updates, 0 past its end (and on ghost nodes when the line runs
+  // along a subdomain's axis 0): masks the statistics and the update.
+  AlignedBuffer update_mask_;
+  // Subdomain: grid axis 0 is internal axis cut_axis_; only its nodes [first_updated_,
+  // end_updated_) are updated. ghost_lines_: whole lines are ghosts (cut_axis_ is outer).
+  int cut_axis_ = 0, first_updated_ = 0, end_updated_ = 0;
+  bool ghost_lines_ = false;
+  std::vector<float> exit_;  // per internal axis
   AlignedBuffer v_, next_, table_;
   std::vector<std::vector<int64_t>> phases_;  // slab indices per colour
   int slab_axis_ = -1;
@@ -152,8 +170,16 @@ void FastScheme::Layout() {
   }
   line_len_ = nodes_[n_ - 1];
   pad_ = (line_len_ + kLanes - 1) / kLanes * kLanes;
-  lane_index_.Resize(pad_);
-  for (int j = 0; j < pad_; ++j) lane_index_[j] = static_cast<float>(j);
+  cut_axis_ = inv_perm_[0];
+  first_updated_ = p_.subdomain.ghosts_before;
+  end_updated_ = nodes_[cut_axis_] - p_.subdomain.ghosts_after;
+  ghost_lines_ = !p_.subdomain.whole() && cut_axis_ < n_ - 1;
+  const bool ghost_lanes = !p_.subdomain.whole() && cut_axis_ == n_ - 1;
+  update_mask_.Resize(pad_);
+  for (int j = 0; j < pad_; ++j) {
+    const bool on = j < line_len_ && (!ghost_lanes || (j >= first_updated_ && j < end_updated_));
+    update_mask_[j] = on ? 1.0f : 0.0f;
+  }
   boundary_.clear();
   for (int a = 0; a < n_; ++a) boundary_.push_back(grid.axis(perm_[a]).boundary);
   line_stride_.assign(n_, 1);
@@ -298,6 +324,9 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
       }
     }
   }
+  // A distributed solve: the same steps (and below the same exit value) in every process.
+  min_step = p_.subdomain.Min(min_step);
+  max_step = p_.subdomain.Max(max_step);
   min_delta_ = min_step;
   max_delta_ = max_step;
   if (p_.settings.time_step != TimeStepKind::kLocalCfl) {
@@ -342,6 +371,7 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
       }
     }
   }
+  g_max = p_.subdomain.Max(g_max);
   const std::vector<double> exit = ExitValues(grid, g_max);
   exit_.assign(n_, 0);
   for (int a = 0; a < n_; ++a) exit_[a] = static_cast<float>(exit[perm_[a]]);
@@ -507,8 +537,7 @@ void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, flo
   Lanes residual = Splat(0.0f);
   float kernel = 0, left = 0;
   for (int c = 0; c < pad; c += kLanes) {
-    const Lanes in_line =
-        Load(lane_index_.data() + c) < static_cast<float>(len) ? Splat(1.0f) : Splat(0.0f);
+    const Lanes in_line = Load(update_mask_.data() + c);
     const Lanes rise = Max(Load(s.h.data() + c), Splat(0.0f)) * in_line;
     const Lanes old = Load(vc + c);
     const Lanes v = old + Load(row + c) * rise;
@@ -551,7 +580,11 @@ SweepStats FastScheme::Sweep() {
           idx[a] = static_cast<int>((line / line_stride_[a]) % nodes_[a]);
         }
         for (int64_t l = 0; l < lines_per_slab_; ++l) {
-          ProcessLine(line, idx, src, dst, s, mine);
+          if (!Frozen(idx)) {
+            ProcessLine(line, idx, src, dst, s, mine);
+          } else if (jacobi) {
+            std::memcpy(dst + line * line_len_, src + line * line_len_, sizeof(float) * line_len_);
+          }
           // Step the odometer over the outer axes (the slab axis never carries).
           if (forward) {
             ++line;
@@ -573,6 +606,28 @@ SweepStats FastScheme::Sweep() {
   if (jacobi) v_.swap(next_);
   forward_ = !forward_;
   return total;
+}
+
+template <typename Visit>
+void FastScheme::ForLayer(int k, Visit visit) const {
+  const int64_t base = k * p_.grid.stride(0);
+  const int64_t spec_stride = p_.grid.stride(perm_[n_ - 1]);
+  if (cut_axis_ == n_ - 1) {
+    // Axis 0 is the line: node k of every line.
+    for (int64_t line = 0; line < lines_; ++line) visit(line * line_len_ + k, SpecOffset(line));
+    return;
+  }
+  const int64_t inner = line_stride_[cut_axis_];
+  const int64_t block = inner * nodes_[cut_axis_];
+  for (int64_t o = 0; o < lines_ / block; ++o) {
+    for (int64_t i = 0; i < inner; ++i) {
+      const int64_t line = o * block + k * inner + i;
+      const int64_t off = SpecOffset(line) - base;
+      for (int j = 0; j < line_len_; ++j) {
+        visit(line * line_len_ + j, off + j * spec_stride);
+      }
+    }
+  }
 }
 
 std::vector<float> FastScheme::Values() const {

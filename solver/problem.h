@@ -5,6 +5,7 @@
 #define VIAB_SOLVER_PROBLEM_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -43,6 +44,27 @@ struct SolverSettings {
   double tolerance_rate() const { return tolerance / kToleranceReferenceStep; }
 };
 
+// One process's part of a distributed solve (solver/mpi): the problem's grid is a slab
+// of a larger grid along axis 0 (the slowest, so a slab is contiguous in grid order),
+// with ghost layers that hold a neighbour's values. The solver knows nothing of how they
+// travel; the driver that owns the processes fills them in between sweeps
+// (Scheme::WriteLayer). The default is a whole problem in one process.
+struct Subdomain {
+  // Leading / trailing layers along axis 0 that are read but never updated, and left out
+  // of the sweep's statistics.
+  int ghosts_before = 0;
+  int ghosts_after = 0;
+  // Figures the schemes compute over their grid that must be the same in every process
+  // (the largest g for the exit value, the smallest stable step for a uniform delta):
+  // each process calls these in the same order during MakeScheme. Unset: local figures.
+  std::function<double(double)> global_min;
+  std::function<double(double)> global_max;
+
+  bool whole() const { return ghosts_before == 0 && ghosts_after == 0; }
+  double Min(double local) const { return global_min ? global_min(local) : local; }
+  double Max(double local) const { return global_max ? global_max(local) : local; }
+};
+
 struct Problem {
   std::string name;
   std::string model_name;
@@ -54,6 +76,7 @@ struct Problem {
   bool model_constraint = false;
   SolverSettings settings;
   viab::v1::ProblemSpec spec;  // as given, stored with the kernel
+  Subdomain subdomain;
 };
 
 // Parses JSON through Protobuf's JSON mapping; unknown fields are errors.

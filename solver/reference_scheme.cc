@@ -52,8 +52,9 @@ class ReferenceScheme : public Scheme {
         delta_[k] = LocalStableStep(rate);
       }
     }
+    g_max = p_.subdomain.Max(g_max);
     exit_ = ExitValues(grid, g_max);
-    const double min_step = *std::min_element(delta_.begin(), delta_.end());
+    const double min_step = p_.subdomain.Min(*std::min_element(delta_.begin(), delta_.end()));
     if (p_.settings.time_step != TimeStepKind::kLocalCfl) {
       absl::StatusOr<UniformStep> step = ChooseUniformStep(p_.settings, min_step);
       if (!step.ok()) return step.status();
@@ -79,6 +80,9 @@ class ReferenceScheme : public Scheme {
     const int64_t size = grid.size();
     double residual = 0;
     int64_t kernel = 0, left = 0;
+    // Ghost layers (a distributed solve) are copied, not updated.
+    const int64_t first = p_.subdomain.ghosts_before * grid.stride(0);
+    const int64_t last = size - p_.subdomain.ghosts_after * grid.stride(0);
 #pragma omp parallel num_threads(threads_)
     {
       std::vector<int> idx(n);
@@ -86,6 +90,10 @@ class ReferenceScheme : public Scheme {
           pr(n), pl(n);
 #pragma omp for reduction(max : residual) reduction(+ : kernel, left)
       for (int64_t k = 0; k < size; ++k) {
+        if (k < first || k >= last) {
+          next_[k] = v_[k];
+          continue;
+        }
         grid.Unflatten(k, absl::MakeSpan(idx));
         grid.Coordinates(k, absl::MakeSpan(x));
         const double vk = v_[k];
@@ -120,6 +128,14 @@ class ReferenceScheme : public Scheme {
   }
 
   std::vector<float> Values() const override { return std::vector<float>(v_.begin(), v_.end()); }
+  void ReadLayer(int k, float* out) const override {
+    const int64_t n = p_.grid.stride(0), off = k * n;
+    for (int64_t i = 0; i < n; ++i) out[i] = static_cast<float>(v_[off + i]);
+  }
+  void WriteLayer(int k, const float* in) override {
+    const int64_t n = p_.grid.stride(0), off = k * n;
+    for (int64_t i = 0; i < n; ++i) v_[off + i] = in[i];
+  }
   double min_delta() const override { return *std::min_element(delta_.begin(), delta_.end()); }
   double max_delta() const override { return *std::max_element(delta_.begin(), delta_.end()); }
   uint64_t horizon_steps() const override { return horizon_steps_; }

@@ -33,6 +33,11 @@ class Scheme {
   virtual int threads() const = 0;
   // What the scheme chose (layout, tables, threads), for logs and the kernel file.
   virtual std::string Describe() const = 0;
+  // Layer k along grid axis 0 (grid.stride(0) values, in grid order): what a distributed
+  // driver sends to a neighbour and writes into a ghost layer (Problem::subdomain).
+  // Cheap next to a sweep; never called in a single-process solve.
+  virtual void ReadLayer(int k, float* out) const = 0;
+  virtual void WriteLayer(int k, const float* in) = 0;
 };
 
 // initial: a previous iterate to continue from (a checkpoint), else V_0 = g.

@@ -28,7 +28,10 @@ double RemainingSweeps(const std::vector<double>& history, double tolerance) {
   return remaining > 0 ? remaining : 0;
 }
 
-Kernel MakeKernel(const Problem& p, std::vector<float> values, SolveStats stats, bool complete) {
+}  // namespace
+
+Kernel KernelFromValues(const Problem& p, std::vector<float> values, SolveStats stats,
+                        bool complete) {
   Kernel k;
   k.name = p.name;
   k.model = p.model_name;
@@ -44,8 +47,6 @@ Kernel MakeKernel(const Problem& p, std::vector<float> values, SolveStats stats,
   k.stats = std::move(stats);
   return k;
 }
-
-}  // namespace
 
 absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint) {
   if (checkpoint.model != problem.model_name) {
@@ -168,13 +169,13 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
       SolveStats partial = stats;
       partial.wall_seconds = previous_wall + Seconds(start);
       partial.stop_reason = "checkpoint";
-      control.on_checkpoint(MakeKernel(problem, scheme.Values(), partial, false));
+      control.on_checkpoint(KernelFromValues(problem, scheme.Values(), partial, false));
       last_checkpoint = Clock::now();
     }
   }
   stats.wall_seconds = previous_wall + Seconds(start);
   const bool complete = stats.stop_reason != "interrupted";
-  return MakeKernel(problem, scheme.Values(), std::move(stats), complete);
+  return KernelFromValues(problem, scheme.Values(), std::move(stats), complete);
 }
 
 }  // namespace viab

@@ -42,6 +42,11 @@ struct SolveControl {
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control = {},
                              const Kernel* resume = nullptr);
 
+// The kernel of a problem from its values (grid order) and the solve's account; for
+// drivers other than Solve (solver/mpi) that assemble the values themselves.
+Kernel KernelFromValues(const Problem& problem, std::vector<float> values, SolveStats stats,
+                        bool complete);
+
 // Checks that a checkpoint belongs to this problem (same model, grid and candidates).
 absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint);
 

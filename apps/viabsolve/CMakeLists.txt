@@ -1,3 +1,8 @@
 add_executable(viabsolve main.cc progress_bar.cc)
 target_link_libraries(viabsolve PRIVATE viab_solver viab_reduced_model viab_plot CLI11::CLI11 absl::strings
                                         absl::str_format viab_warnings)
+# `mpirun -np N viabsolve ...` solves distributed when the MPI driver was built.
+if(TARGET viab_solver_mpi)
+  target_link_libraries(viabsolve PRIVATE viab_solver_mpi)
+  target_compile_definitions(viabsolve PRIVATE VIAB_HAVE_MPI)
+endif()

@@ -5,6 +5,7 @@
 //   viabsolve slice KERNEL.h5 --x AXIS --y AXIS [--at AXIS=VALUE ...] -o SLICE.png
 //   viabsolve value KERNEL.h5 --at AXIS=VALUE ...   (every axis)
 //   viabsolve models
+//   mpirun -np N viabsolve SPEC.json -o KERNEL.h5   (built with MPI: solver/mpi)
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -30,10 +31,17 @@
 #include "solver/slice.h"
 #include "solver/solver.h"
 
+#ifdef VIAB_HAVE_MPI
+#include "solver/mpi/mpi_solve.h"
+#endif
+
 namespace viab {
 namespace {
 
 std::atomic<bool> g_stop{false};
+// This process's place in an MPI job (rank 0 of 1 without one).
+int g_rank = 0;
+int g_ranks = 1;
 
 void OnSignal(int) { g_stop.store(true); }
 
@@ -145,7 +153,9 @@ int RunSolve(const std::string& spec_path, const std::string& out, const std::st
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  ProgressBar bar(stderr, quiet);
+  // In an MPI job only rank 0 reports and writes files.
+  const bool root = g_rank == 0;
+  ProgressBar bar(stderr, quiet || !root);
   SolveControl control;
   control.stop = &g_stop;
   control.on_progress = [&bar](const Progress& p) { bar.Update(p); };
@@ -156,14 +166,28 @@ int RunSolve(const std::string& spec_path, const std::string& out, const std::st
       std::fprintf(stderr, "\nviabsolve: warning: checkpoint: %s\n",
                    std::string(s.message()).c_str());
   };
-  if (!quiet) {
-    std::fprintf(stderr, "viabsolve: %s: %lld nodes, %lld x %lld (u, v) candidates\n",
+  if (!quiet && root) {
+    std::fprintf(stderr, "viabsolve: %s: %lld nodes, %lld x %lld (u, v) candidates%s\n",
                  spec_path.c_str(), static_cast<long long>(problem->grid.size()),
                  static_cast<long long>(problem->controls.size()),
-                 static_cast<long long>(problem->disturbances.size()));
+                 static_cast<long long>(problem->disturbances.size()),
+                 g_ranks > 1 ? absl::StrCat(", ", g_ranks, " MPI ranks").c_str() : "");
   }
-  absl::StatusOr<Kernel> kernel = Solve(*problem, control, checkpoint ? &*checkpoint : nullptr);
-  bar.Finish();
+  absl::StatusOr<Kernel> kernel = absl::UnknownError("no solve");
+#ifdef VIAB_HAVE_MPI
+  if (g_ranks > 1) {
+    absl::StatusOr<std::optional<Kernel>> distributed =
+        mpi::SolveDistributed(*problem, control, checkpoint ? &*checkpoint : nullptr);
+    bar.Finish();
+    if (!distributed.ok()) return root ? Fail(distributed.status()) : 1;
+    if (!distributed->has_value()) return 0;  // not rank 0: rank 0 writes the kernel
+    kernel = std::move(**distributed);
+  } else  // NOLINT(readability/braces): the single-process solve below
+#endif
+  {
+    kernel = Solve(*problem, control, checkpoint ? &*checkpoint : nullptr);
+    bar.Finish();
+  }
   if (!kernel.ok()) return Fail(kernel.status());
   if (!quiet) std::fprintf(stderr, "viabsolve: %s\n", kernel->stats.description.c_str());
   if (!kernel->complete) {
@@ -324,6 +348,18 @@ int main(int argc, char** argv) {
   CLI::App* models = app.add_subcommand("models", "list the registered models");
 
   CLI11_PARSE(app, argc, argv);
+#ifdef VIAB_HAVE_MPI
+  // Under mpirun/srun a solve runs distributed; MPI is initialised only then.
+  std::unique_ptr<viab::mpi::Session> mpi_session;
+  if (!spec.empty() && viab::mpi::LaunchedByMpi()) {
+    absl::StatusOr<std::unique_ptr<viab::mpi::Session>> started =
+        viab::mpi::Session::Start(&argc, &argv);
+    if (!started.ok()) return viab::Fail(started.status());
+    mpi_session = *std::move(started);
+    viab::g_rank = mpi_session->rank();
+    viab::g_ranks = mpi_session->size();
+  }
+#endif
   if (info->parsed()) return viab::RunInfo(info_path, info_json);
   if (slice->parsed()) return viab::RunSlice(slice_path, x_axis, y_axis, at, slice_out);
   if (value->parsed()) return viab::RunValue(value_path, value_at);

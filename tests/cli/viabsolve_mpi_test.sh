@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# `mpirun -np 2 viabsolve` against one process: the same kernel (sign of V at every node,
+# max |dV| within a stated tolerance) on a 2-D, a 3-D ring-cut and a 7-D problem, and the
+# stop reasons, checkpoints and errors a distributed solve shares with a single one.
+# Usage: viabsolve_mpi_test.sh VIABSOLVE MPIEXEC SOURCE_DIR
+set -uo pipefail
+bin=$1
+mpiexec=$2
+src=$3
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+check() {  # check NAME COMMAND...
+  local name=$1
+  shift
+  if "$@"; then echo "ok: $name"; else echo "FAIL: $name" >&2; failures=$((failures + 1)); fi
+}
+# Root in CI containers; two ranks on however many cores; no ptrace-based single copy
+# (not allowed in most containers).
+export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1
+mpi() { "$mpiexec" --allow-run-as-root --oversubscribe -np "$@"; }
+
+# spec FILE JQ-like python edit: writes a variant of a spec.
+variant() {  # variant IN OUT PYTHON-EXPRESSION-ON-d
+  /usr/bin/python3 -c "import json,sys; d=json.load(open('$1')); $3; json.dump(d, open('$2','w'))"
+}
+
+# Converged solves stop at the tolerance, not at the fixed point: one process (Gauss-Seidel
+# over the whole grid) and two (Gauss-Seidel per slab, Jacobi across the cut) stop a few
+# sweeps apart at iterates that differ by about the distance left to go (3e-5 on the double
+# integrator at the default 1e-6), well below the stated max |dV|.
+cp "$src/examples/double_integrator.json" "$tmp/di.json"
+cat >"$tmp/ring.json" <<'JSON'
+{"model": "linear_chain", "parameters": {"states": 3},
+ "axes": [{"lower": -1, "upper": 1, "nodes": 12, "boundary": "PERIODIC"},
+          {"lower": -1, "upper": 1, "nodes": 21}, {"lower": -1, "upper": 1, "nodes": 17}],
+ "controls": [{"lower": -1, "upper": 1, "count": 3}, {"values": [-0.2, 0.2]}, {"values": [-0.3, 0.3]}],
+ "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [-0.1, 0.1]}, {"values": [0.1]}],
+ "solver": {"tolerance": 1e-6}}
+JSON
+# The 7-D aircraft at a finite horizon: Jacobi steps in both, so the iterates agree to
+# float rounding.
+cp "$src/tests/cli/reduced_small.json" "$tmp/reduced.json"
+
+for case in "di 1e-4" "ring 1e-4" "reduced 1e-5"; do
+  set -- $case
+  name=$1 tol=$2
+  "$bin" "$tmp/$name.json" -o "$tmp/$name.1.h5" --threads 1 -q >"$tmp/$name.1.out" 2>&1
+  check "$name: one process exits 0" test $? -eq 0
+  mpi 2 "$bin" "$tmp/$name.json" -o "$tmp/$name.2.h5" --threads 1 >"$tmp/$name.2.out" 2>"$tmp/$name.2.err"
+  rc=$?
+  check "$name: mpirun -np 2 exits 0" test $rc -eq 0
+  [ $rc -eq 0 ] || cat "$tmp/$name.2.err" "$tmp/$name.2.out" >&2
+  check "$name: the scheme says MPI" grep -q "MPI: 2 ranks" "$tmp/$name.2.err"
+  check "$name: progress reported once" test "$(grep -c 'MPI ranks' "$tmp/$name.2.err")" -eq 1
+  check "$name: same kernel" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+    "$tmp/$name.1.h5" "$tmp/$name.2.h5" "$tol"
+done
+# Three ranks: uneven slabs (12 layers of the ring cut 4/4/4, 101 of the double integrator 33/34/34).
+mpi 3 "$bin" "$tmp/di.json" -o "$tmp/di.3.h5" --threads 1 -q >/dev/null 2>&1
+check "di: mpirun -np 3 exits 0" test $? -eq 0
+check "di: 3 ranks, same kernel" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+  "$tmp/di.1.h5" "$tmp/di.3.h5" 1e-4
+
+# The stops a user relies on: max_iterations is honoured exactly.
+variant "$src/examples/double_integrator.json" "$tmp/di5.json" "d['solver']['max_iterations']=5"
+mpi 2 "$bin" "$tmp/di5.json" -o "$tmp/di5.h5" --threads 1 -q >"$tmp/di5.out" 2>&1
+check "max_iterations: exits 0" test $? -eq 0
+check "max_iterations: stops after 5" grep -q "stopped    max_iterations after 5 iterations" "$tmp/di5.out"
+
+# More ranks than layers along axis 0: refused with a message naming the axis.
+variant "$src/examples/double_integrator.json" "$tmp/thin.json" "d['axes'][0]['nodes']=2"
+mpi 3 "$bin" "$tmp/thin.json" -o "$tmp/thin.h5" -q >"$tmp/thin.out" 2>&1
+check "too many ranks: fails" test $? -ne 0
+check "too many ranks: names the axis" grep -q "axis 0 ('x') has 2 nodes" "$tmp/thin.out"
+
+echo "viabsolve_mpi: $failures failure(s)"
+exit $((failures > 0))
