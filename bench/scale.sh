@@ -9,8 +9,11 @@
 #
 # Usage: bench/scale.sh [--viabsolve BIN] [--out DIR] [--threads N] [--grids "S M ..."]
 #                       [--cap SECONDS] [--np N] [--tiny]
-#   --grids   which of the grid names below to run (default: all)
-#   --cap     max_wall_time_s for every grid but the paper's (default 90; paper: 2x)
+#   --grids   which of the fast-scheme grids below to run (default: all); the reference
+#             always runs on the smallest (1e5, or tiny), for the speed-up in the same run
+#   --cap     max_wall_time_s of every grid, setup included (default 90; the paper's: 3x)
+#   The grids from 3e7 up also stop after a few sweeps (setup alone takes minutes there):
+#   their rows measure the speed and memory, not the converged kernel.
 #   --np      run the fast scheme under `mpirun -np N` (MPI build)
 #   --tiny    one ~2e4-node grid and a short reference run (CI's bench-smoke, < 60 s)
 set -euo pipefail
@@ -53,7 +56,7 @@ if ((tiny)); then
   ref_iterations=2
 elif [ -n "$grids" ]; then
   read -r -a order <<<"$grids"
-  smallest=${order[0]}
+  smallest=1e5
   ref_iterations=3
 else
   order=(1e5 1e6 1e7 3e7 paper)
@@ -119,10 +122,11 @@ PY
 
 printf 'grid\tscheme\tranks\tnodes\tsweeps\tsetup_s\ts_per_sweep\tMupdates_per_s\tpeak_rss_GiB\tkernel_fraction\tresidual\tstop\tthreads\n' >"$out/scale.tsv"
 run "$smallest" REFERENCE 0 "$ref_iterations"
+declare -A sweep_cap=([3e7]=40 [paper]=25)
 for g in "${order[@]}"; do
   c=$cap
-  [ "$g" = paper ] && c=$((cap * 2))
-  run "$g" FAST "$c" 0
+  [ "$g" = paper ] && c=$((cap * 3))
+  run "$g" FAST "$c" "${sweep_cap[$g]:-0}"
 done
 
 # The table, with the speed-up over the reference scheme on the smallest grid.
@@ -131,7 +135,7 @@ import sys
 rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1])][1:]
 ref = next(r for r in rows if r[1] == "REFERENCE")
 ref_rate = float(ref[7])
-print("| grid | scheme | ranks x threads | nodes | sweeps | setup | per sweep | node-updates/s | vs reference | peak RSS | kernel | residual | stop |")
+print("| grid | scheme | ranks x threads | nodes | sweeps | setup | per sweep | node-updates/s | vs reference on %s | peak RSS | kernel | residual | stop |" % ref[0])
 print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
     speed = float(r[7]) / ref_rate if ref_rate > 0 else 0
