@@ -7,7 +7,9 @@ add_library(viab_server
   job_store.cc
   solve_manager.cc
   services.cc
-  server.cc)
+  server.cc
+  log.cc
+  metrics.cc)
 target_include_directories(viab_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_server
   PUBLIC viab_solver viab_grpc_proto gRPC::grpc++ absl::status absl::statusor

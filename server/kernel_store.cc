@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "server/log.h"
 #include "solver/kernel_io.h"
 
 namespace viab::server {
@@ -108,25 +109,42 @@ absl::StatusOr<int> KernelStore::Rescan() {
     auto failed = failed_.find(name);
     if (failed != failed_.end() && failed->second == stamp) continue;
     if (!ValidateKernelName(name).ok()) {
-      std::fprintf(stderr, "viabd: skipping %s: not a valid kernel name\n", p.c_str());
+      LogWarn("kernel_skipped", absl::StrCat("skipping ", p.string(), ": not a valid kernel name"),
+              {{"path", p.string()}, {"reason", "not a valid kernel name"}});
+      load_failures_.fetch_add(1);
       failed_[name] = stamp;
       continue;
     }
     absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string());
     if (!k.ok()) {
-      std::fprintf(stderr, "viabd: skipping %s: %s\n", p.c_str(),
-                   std::string(k.status().message()).c_str());
+      // The file stays where it is (an operator may want to look at it); it is not served and
+      // is retried only when it changes.
+      LogWarn("kernel_skipped", absl::StrCat("skipping ", p.string(), ": ", k.status().message()),
+              {{"path", p.string()},
+               {"code", absl::StatusCodeToString(k.status().code())},
+               {"reason", k.status().message()}});
+      load_failures_.fetch_add(1);
       failed_[name] = stamp;
       continue;
     }
     failed_.erase(name);
-    if (known != current.end()) std::fprintf(stderr, "viabd: reloaded %s\n", p.c_str());
+    if (known != current.end()) {
+      LogInfo("kernel_reloaded", absl::StrCat("reloaded ", p.string()),
+              {{"path", p.string()}, {"kernel", name}});
+    } else {
+      LogInfo("kernel_loaded", absl::StrCat("loaded ", p.string()),
+              {{"path", p.string()},
+               {"kernel", name},
+               {"nodes", static_cast<int64_t>((*k)->kernel.grid.size())},
+               {"bytes", (*k)->file_bytes}});
+    }
     Swap(name, *std::move(k));
     ++loaded;
   }
   for (const auto& [name, k] : current) {
     if (present.count(name)) continue;
-    std::fprintf(stderr, "viabd: %s is gone from the store; unloaded\n", k->path.c_str());
+    LogInfo("kernel_unloaded", absl::StrCat(k->path, " is gone from the store; unloaded"),
+            {{"path", k->path}, {"kernel", name}});
     std::shared_ptr<const LoadedKernel> old;
     std::lock_guard<std::mutex> lock(mu_);
     auto it = kernels_.find(name);
@@ -177,6 +195,11 @@ absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
   // restart would.
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, path);
   if (!k.ok()) return k.status();
+  LogInfo("kernel_stored", absl::StrCat("stored ", path),
+          {{"path", path},
+           {"kernel", name},
+           {"nodes", static_cast<int64_t>((*k)->kernel.grid.size())},
+           {"bytes", (*k)->file_bytes}});
   Swap(name, *std::move(k));
   return absl::OkStatus();
 }
@@ -197,6 +220,27 @@ absl::Status KernelStore::Delete(const std::string& name) {
   fs::remove(old->path, ec);
   if (ec) return absl::InternalError(absl::StrCat(old->path, ": ", ec.message()));
   return absl::OkStatus();
+}
+
+int KernelStore::RemoveStaleTemporaries() {
+  std::lock_guard<std::mutex> scan_lock(scan_mu_);
+  int removed = 0;
+  for (const fs::path& d : {fs::path(dir_), fs::path(dir_) / ".jobs"}) {
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(d, ec)) {
+      const std::string f = e.path().filename().string();
+      // WriteKernel's temporaries: "." + target file name + ".tmp." + pid.
+      if (f.size() < 2 || f[0] != '.' || f.find(".h5.tmp.") == std::string::npos) continue;
+      std::error_code rm;
+      if (fs::remove(e.path(), rm)) {
+        LogWarn("temporary_removed",
+                absl::StrCat("removed ", e.path().string(), " (left by a writer that died)"),
+                {{"path", e.path().string()}});
+        ++removed;
+      }
+    }
+  }
+  return removed;
 }
 
 }  // namespace viab::server

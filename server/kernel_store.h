@@ -6,6 +6,7 @@
 #ifndef VIAB_SERVER_KERNEL_STORE_H_
 #define VIAB_SERVER_KERNEL_STORE_H_
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -74,6 +75,15 @@ class KernelStore {
   absl::Status Put(const std::string& name, const Kernel& kernel);
   absl::Status Delete(const std::string& name);
 
+  // Removes the temporaries (.NAME.h5.tmp.PID, in the store and in .jobs/) that a writer
+  // killed mid-write left behind. They are never loaded anyway (dot files); this only
+  // reclaims their space. Only the server holding the store's lock may call it: another
+  // live writer's temporary would go too. Returns the number removed.
+  int RemoveStaleTemporaries();
+
+  // Files that failed to load since the start (a counter for the metrics).
+  uint64_t load_failures() const { return load_failures_.load(); }
+
  private:
   void Swap(const std::string& name, std::shared_ptr<const LoadedKernel> k);
 
@@ -84,6 +94,7 @@ class KernelStore {
   std::map<std::string, FileStamp> failed_;  // guarded by scan_mu_
   mutable std::mutex mu_;  // guards kernels_ only; held for a map operation, never for I/O
   std::map<std::string, std::shared_ptr<const LoadedKernel>> kernels_;
+  std::atomic<uint64_t> load_failures_{0};
 };
 
 }  // namespace viab::server

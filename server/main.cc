@@ -4,7 +4,8 @@
 //   viabd --store DIR [--listen 127.0.0.1:50051] [--workers 1] [--threads 0]
 //         [--token TOKEN | --token-file FILE] [--tls-cert PEM --tls-key PEM]
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
-//         [--solve-nice 10] [--port-file FILE]
+//         [--solve-nice 10] [--port-file FILE] [--log-format text|json]
+//         [--metrics-listen 127.0.0.1:9464]
 //
 // SIGTERM / SIGINT drain: running jobs checkpoint, calls in flight finish (5 s grace), exit 0.
 #include <pthread.h>
@@ -16,6 +17,8 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "server/log.h"
 #include "server/server.h"
 #include "sim/reduced/reduced_model.h"
 #include "solver/models/examples.h"
@@ -57,12 +60,23 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the port listened on to this file");
+  std::string log_format = "text";
+  app.add_option("--log-format", log_format,
+                 "text (key=value) or json (one object per line), on stderr")
+      ->check(CLI::IsMember({"text", "json"}))
+      ->capture_default_str();
+  app.add_option("--metrics-listen", o.metrics_listen,
+                 "serve Prometheus metrics on http://HOST:PORT/metrics (default: off)");
   CLI11_PARSE(app, argc, argv);
+  viab::server::SetLogFormat(*viab::server::ParseLogFormat(log_format));
+  using viab::server::LogError;
+  using viab::server::LogInfo;
 
   if (!token_file.empty()) {
     std::ifstream in(token_file);
     if (!in) {
-      std::fprintf(stderr, "viabd: error: --token-file %s: cannot open\n", token_file.c_str());
+      LogError("start_failed", "--token-file " + token_file + ": cannot open",
+               {{"flag", "--token-file"}, {"path", token_file}});
       return 2;
     }
     std::stringstream ss;
@@ -80,14 +94,23 @@ int main(int argc, char** argv) {
 
   absl::StatusOr<std::unique_ptr<viab::server::Server>> server = viab::server::Server::Start(o);
   if (!server.ok()) {
-    std::fprintf(stderr, "viabd: error: %s\n", std::string(server.status().message()).c_str());
+    LogError("start_failed", server.status().message(),
+             {{"code", absl::StatusCodeToString(server.status().code())}});
     return server.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
   }
-  std::printf("viabd: listening on port %d (%s), store %s: %d kernels%s%s\n", (*server)->port(),
-              o.listen.c_str(), o.store.c_str(), (*server)->kernels_loaded(),
-              o.token.empty() ? "" : ", token required for mutating calls",
-              o.tls_cert.empty() ? "" : ", TLS");
-  std::fflush(stdout);
+  // The sentence keeps "listening on port N": scripts (demo.sh) read the port from it.
+  LogInfo("listening",
+          absl::StrCat("listening on port ", (*server)->port(), " (", o.listen, "), store ",
+                       o.store, ": ", (*server)->kernels_loaded(), " kernels",
+                       o.token.empty() ? "" : ", token required for mutating calls",
+                       o.tls_cert.empty() ? "" : ", TLS"),
+          {{"port", (*server)->port()},
+           {"listen", o.listen},
+           {"store", o.store},
+           {"kernels", (*server)->kernels_loaded()},
+           {"token", !o.token.empty()},
+           {"tls", !o.tls_cert.empty()},
+           {"metrics_port", (*server)->metrics_port()}});
   if (!port_file.empty()) {
     const std::string tmp = port_file + ".tmp";
     std::ofstream(tmp) << (*server)->port() << "\n";
@@ -95,9 +118,9 @@ int main(int argc, char** argv) {
   }
   int sig = 0;
   sigwait(&stop_signals, &sig);
-  std::printf("viabd: %s: draining\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  std::fflush(stdout);
+  const char* sig_name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
+  LogInfo("draining", absl::StrCat(sig_name, ": draining"), {{"signal", sig_name}});
   (*server)->Shutdown(std::chrono::seconds(5));
-  std::printf("viabd: stopped\n");
+  LogInfo("stopped", "stopped");
   return 0;
 }

@@ -14,6 +14,7 @@
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/security/server_credentials.h"
 #include "grpcpp/server_builder.h"
+#include "server/log.h"
 
 namespace viab::server {
 
@@ -51,6 +52,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
                                                       ": another viabd serves this store (",
                                                       lock_path, " is locked)"));
   }
+  // Holding the lock, nobody else writes here: what a killed writer left behind can go.
+  s->kernels_->RemoveStaleTemporaries();
   absl::StatusOr<std::unique_ptr<JobStore>> jobs =
       JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string());
   if (!jobs.ok()) return jobs.status();
@@ -82,6 +85,48 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   } else {
     creds = grpc::InsecureServerCredentials();
   }
+  s->metrics_ = std::make_unique<Metrics>();
+  {
+    KernelStore* ks = s->kernels_.get();
+    SolveManager* sm = s->manager_.get();
+    s->metrics_->AddGauge(
+        {"viabd_kernels_loaded", "gauge", "Kernels served from the store.", [ks] {
+           return std::vector<Metrics::Sample>{{"", static_cast<double>(ks->List().size())}};
+         }});
+    s->metrics_->AddGauge({"viabd_kernel_bytes", "gauge",
+                           "Bytes of the kernel files served (their values are held in memory).",
+                           [ks] {
+                             double bytes = 0;
+                             for (const auto& k : ks->List()) bytes += k->file_bytes;
+                             return std::vector<Metrics::Sample>{{"", bytes}};
+                           }});
+    s->metrics_->AddGauge(
+        {"viabd_kernel_load_failures_total", "counter",
+         "Kernel files that failed to load (checksum, truncated, unknown model).", [ks] {
+           return std::vector<Metrics::Sample>{{"", static_cast<double>(ks->load_failures())}};
+         }});
+    s->metrics_->AddGauge(
+        {"viabd_jobs", "gauge", "Jobs in the job database, by state.", [sm] {
+           std::map<std::string, int> by_state;
+           for (int st = v1::JobState_MIN; st <= v1::JobState_MAX; ++st) {
+             if (v1::JobState_IsValid(st) && st != v1::JOB_STATE_UNSPECIFIED) {
+               by_state[v1::JobState_Name(static_cast<v1::JobState>(st))] = 0;
+             }
+           }
+           for (const v1::Job& j : sm->List()) ++by_state[v1::JobState_Name(j.state())];
+           std::vector<Metrics::Sample> out;
+           for (const auto& [name, n] : by_state) {
+             out.push_back({absl::StrCat("state=\"", name, "\""), static_cast<double>(n)});
+           }
+           return out;
+         }});
+    s->metrics_->AddGauge(
+        {"viabd_solve_iterations_total", "counter", "Solver sweeps done by this process's jobs.",
+         [sm] {
+           return std::vector<Metrics::Sample>{{"", static_cast<double>(sm->iterations_total())}};
+         }});
+  }
+
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, creds, &s->port_);
@@ -97,9 +142,18 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   // Our own grpc.health.v1.Health rather than grpc::EnableDefaultHealthCheckService: the
   // default one carries no descriptor that reflection could describe (docs/server.md).
   builder.RegisterService(s->health_service_.get());
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(MetricsInterceptorFactory(s->metrics_.get()));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {
     return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen"));
+  }
+  if (!options.metrics_listen.empty()) {
+    absl::StatusOr<std::unique_ptr<MetricsHttpServer>> http =
+        MetricsHttpServer::Start(options.metrics_listen, s->metrics_.get());
+    if (!http.ok()) return http.status();
+    s->metrics_http_ = *std::move(http);
   }
   s->manager_->Start();
   s->rescan_seconds_ = options.rescan_seconds;
@@ -117,7 +171,8 @@ void Server::RescanLoop() {
     // Loading happens here, off every RPC thread; queries keep their handles meanwhile.
     absl::StatusOr<int> n = kernels_->Rescan();
     if (!n.ok()) {
-      std::fprintf(stderr, "viabd: rescan: %s\n", std::string(n.status().message()).c_str());
+      LogError("rescan_failed", absl::StrCat("rescan: ", n.status().message()),
+               {{"reason", n.status().message()}});
     }
     lock.lock();
   }
@@ -139,6 +194,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
     server_->Shutdown(std::chrono::system_clock::now() + grace);
     server_->Wait();
   }
+  metrics_http_.reset();
 }
 
 Server::~Server() {

@@ -16,6 +16,7 @@
 #include "grpcpp/server.h"
 #include "server/job_store.h"
 #include "server/kernel_store.h"
+#include "server/metrics.h"
 #include "server/services.h"
 #include "server/solve_manager.h"
 
@@ -33,6 +34,7 @@ struct ServerOptions {
   double rescan_seconds = 5;      // how often the store directory is rescanned (0: only at start)
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither
+  std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
 };
 
 class Server {
@@ -42,6 +44,8 @@ class Server {
 
   int port() const { return port_; }
   int kernels_loaded() const { return kernels_loaded_; }
+  // The metrics endpoint's port (0 when --metrics-listen is off).
+  int metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
   // Health turns NOT_SERVING, running jobs checkpoint (they resume on the next start), and
   // calls in flight get until `grace` to finish before they are cancelled.
   void Shutdown(std::chrono::milliseconds grace);
@@ -57,7 +61,9 @@ class Server {
   std::unique_ptr<KernelServiceImpl> kernel_service_;
   std::unique_ptr<SolveServiceImpl> solve_service_;
   std::unique_ptr<HealthServiceImpl> health_service_;
+  std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<MetricsHttpServer> metrics_http_;
   void RescanLoop();
 
   std::thread rescanner_;

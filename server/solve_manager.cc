@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "absl/strings/str_cat.h"
+#include "server/log.h"
 #include "solver/kernel_io.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
@@ -63,8 +64,8 @@ void SolveManager::Persist(const std::shared_ptr<Entry>& entry) {
     copy = entry->record;
   }
   if (absl::Status s = jobs_->Update(copy); !s.ok()) {
-    std::fprintf(stderr, "viabd: job %s: %s\n", copy.job.id().c_str(),
-                 std::string(s.message()).c_str());
+    LogError("job_persist_failed", absl::StrCat("job ", copy.job.id(), ": ", s.message()),
+             {{"job", copy.job.id()}, {"reason", s.message()}});
   }
 }
 
@@ -94,10 +95,12 @@ absl::Status SolveManager::Recover() {
           job.set_finished(Now());
         } else {
           job.set_state(v1::QUEUED);
-          std::fprintf(stderr, "viabd: job %s was running when the server stopped; re-queued%s\n",
-                       job.id().c_str(),
-                       HasCheckpoint(*e) ? " to resume from its checkpoint"
-                                         : " from scratch (no checkpoint)");
+          const bool cp = HasCheckpoint(*e);
+          LogWarn(
+              "job_requeued",
+              absl::StrCat("job ", job.id(), " was running when the server stopped; re-queued",
+                           cp ? " to resume from its checkpoint" : " from scratch (no checkpoint)"),
+              {{"job", job.id()}, {"restarts", job.restarts()}, {"checkpoint", cp}});
         }
         changed.push_back(e);
       }
@@ -242,6 +245,18 @@ absl::StatusOr<v1::Job> SolveManager::WaitForChange(
 
 void SolveManager::Finish(const std::shared_ptr<Entry>& e, v1::JobState state,
                           const std::string& error) {
+  if (IsFinal(state)) {
+    std::string id, name;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      id = e->record.job.id();
+      name = e->record.job.name();
+    }
+    const std::string st = v1::JobState_Name(state);
+    Log(state == v1::FAILED ? LogLevel::kError : LogLevel::kInfo, "job_finished",
+        absl::StrCat("job ", id, " ", st, error.empty() ? "" : ": ", error),
+        {{"job", id}, {"name", name}, {"state", st}, {"error", error}});
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     e->record.job.set_state(state);
@@ -276,6 +291,8 @@ void SolveManager::WorkerLoop() {
     }
     change_cv_.notify_all();
     Persist(e);
+    LogInfo("job_started", absl::StrCat("job ", e->record.job.id(), " running"),
+            {{"job", e->record.job.id()}, {"name", e->record.job.name()}});
     Run(e);
   }
 }
@@ -302,19 +319,29 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     absl::StatusOr<Kernel> k = ReadKernel(checkpoint_path);
     absl::Status s = k.ok() ? CheckResumable(*problem, *k) : k.status();
     if (s.ok()) {
-      std::fprintf(stderr, "viabd: job %s resumes from %s at iteration %llu\n", id.c_str(),
-                   checkpoint_path.c_str(), static_cast<unsigned long long>(k->stats.iterations));
+      LogInfo("job_resumed",
+              absl::StrCat("job ", id, " resumes from ", checkpoint_path, " at iteration ",
+                           k->stats.iterations),
+              {{"job", id}, {"checkpoint", checkpoint_path}, {"iteration", k->stats.iterations}});
       resume = *std::move(k);
     } else {
-      std::fprintf(stderr, "viabd: job %s: checkpoint unusable (%s); starting from scratch\n",
-                   id.c_str(), std::string(s.message()).c_str());
+      LogWarn("job_checkpoint_unusable",
+              absl::StrCat("job ", id, ": checkpoint unusable (", s.message(),
+                           "); starting from scratch"),
+              {{"job", id}, {"checkpoint", checkpoint_path}, {"reason", s.message()}});
     }
   }
   const std::string cp = CheckpointPath(id);
   SolveControl control;
   control.stop = &e->stop;
   auto last_notify = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  int64_t last_iteration = resume ? static_cast<int64_t>(resume->stats.iterations) : 0;
   control.on_progress = [&](const Progress& p) {
+    // Counted before the throttle below: the metric counts every sweep of this process.
+    if (static_cast<int64_t>(p.iteration) > last_iteration) {
+      iterations_total_.fetch_add(static_cast<uint64_t>(p.iteration - last_iteration));
+      last_iteration = static_cast<int64_t>(p.iteration);
+    }
     // Watchers need a few updates a second, not one per sweep.
     const auto now = std::chrono::steady_clock::now();
     if (now - last_notify < std::chrono::milliseconds(100)) return;
@@ -329,8 +356,8 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
   control.checkpoint_seconds = options_.checkpoint_seconds;
   control.on_checkpoint = [&](const Kernel& k) {
     if (absl::Status s = WriteKernel(k, cp); !s.ok()) {
-      std::fprintf(stderr, "viabd: job %s: checkpoint: %s\n", id.c_str(),
-                   std::string(s.message()).c_str());
+      LogWarn("job_checkpoint_failed", absl::StrCat("job ", id, ": checkpoint: ", s.message()),
+              {{"job", id}, {"reason", s.message()}});
       return;
     }
     {
@@ -388,11 +415,14 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     std::lock_guard<std::mutex> lock(mu_);
     e->record.checkpoint_path = cp;
   } else {
-    std::fprintf(stderr, "viabd: job %s: checkpoint at shutdown: %s\n", id.c_str(),
-                 std::string(s.message()).c_str());
+    LogWarn("job_checkpoint_failed",
+            absl::StrCat("job ", id, ": checkpoint at shutdown: ", s.message()),
+            {{"job", id}, {"reason", s.message()}});
   }
-  std::fprintf(stderr, "viabd: job %s checkpointed at iteration %llu; resumes on restart\n",
-               id.c_str(), static_cast<unsigned long long>(kernel->stats.iterations));
+  LogInfo("job_checkpointed",
+          absl::StrCat("job ", id, " checkpointed at iteration ", kernel->stats.iterations,
+                       "; resumes on restart"),
+          {{"job", id}, {"iteration", kernel->stats.iterations}});
   Finish(e, v1::QUEUED, "");
 }
 

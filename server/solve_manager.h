@@ -61,6 +61,9 @@ class SolveManager {
 
   // Blocks until the job changes after `*version` (or it is final, or `deadline`); returns
   // its snapshot and sets *version.
+  // Sweeps done by this process's solves (resumed sweeps not counted twice).
+  uint64_t iterations_total() const { return iterations_total_.load(); }
+
   absl::StatusOr<v1::Job> WaitForChange(const std::string& id, uint64_t* version,
                                         std::chrono::steady_clock::time_point deadline) const;
 
@@ -91,6 +94,7 @@ class SolveManager {
   std::deque<std::string> queue_;
   bool shutting_down_ = false;
   std::vector<std::thread> workers_;
+  std::atomic<uint64_t> iterations_total_{0};
 };
 
 }  // namespace viab::server

@@ -1,6 +1,7 @@
 #include "solver/kernel_io.h"
 
 #include <fcntl.h>
+#include <sys/statvfs.h>
 #include <hdf5.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -461,6 +462,22 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   const std::string tmp =
       (dir / absl::StrCat(".", target.filename().string(), ".tmp.", getpid())).string();
+  // HDF5 does not survive running out of space mid-write: the file whose close failed stays
+  // in its ID table and H5_term_library crashes on it at exit. So a file that cannot fit is
+  // refused before HDF5 starts (the values dominate; the rest is histories and metadata).
+  struct statvfs vfs;
+  if (statvfs(dir.c_str(), &vfs) == 0) {
+    const uint64_t free_bytes = static_cast<uint64_t>(vfs.f_bavail) * vfs.f_frsize;
+    const uint64_t need = kernel.values.size() * sizeof(float) +
+                          kernel.stats.residual_history.size() * sizeof(double) +
+                          kernel.stats.kernel_history.size() * sizeof(int64_t) +
+                          kernel.spec_json.size() + (uint64_t{256} << 10);
+    if (need > free_bytes) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("writing kernel ", path, ": no space left on device (", free_bytes,
+                       " bytes free in ", dir.string(), ", the file needs about ", need, ")"));
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(Hdf5Mutex());
     SilenceHdf5();

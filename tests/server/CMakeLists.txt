@@ -26,3 +26,28 @@ target_compile_definitions(solve_manager_test PRIVATE VIABD_PATH="$<TARGET_FILE:
                                                       VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME server_solve_manager COMMAND solve_manager_test)
 set_tests_properties(server_solve_manager PROPERTIES LABELS server TIMEOUT 120)
+
+# Faults against a real viabd: kill -9 during a kernel write, corrupt and truncated files,
+# restart under query load; disk full on a 2 MiB tmpfs (skipped, 77, where mount is refused).
+add_executable(fault_test fault_test.cc)
+target_link_libraries(fault_test PRIVATE viab_client viab_solver viab_grpc_proto gRPC::grpc++
+                                         GTest::gtest_main viab_warnings)
+target_compile_definitions(fault_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                              VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(fault_test viabd)
+add_test(NAME server_fault_kill_during_write
+         COMMAND fault_test --gtest_filter=Faults.KillNineDuringKernelWrite*)
+add_test(NAME server_fault_corrupt_kernel
+         COMMAND fault_test --gtest_filter=Faults.CorruptAndTruncated*)
+add_test(NAME server_fault_restart_under_load COMMAND fault_test --gtest_filter=Faults.Restart*)
+add_test(NAME server_fault_disk_full
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/disk_full_test.sh $<TARGET_FILE:viabd>
+                 $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
+# Metrics endpoint and structured logs.
+add_test(NAME server_observability
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/observability_test.sh $<TARGET_FILE:viabd>
+                 $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(server_fault_kill_during_write server_fault_corrupt_kernel
+                     server_fault_restart_under_load server_fault_disk_full server_observability
+                     PROPERTIES LABELS server TIMEOUT 120)
+set_tests_properties(server_fault_disk_full PROPERTIES SKIP_RETURN_CODE 77)

@@ -31,8 +31,8 @@ class ServerProcess {
     const std::string port_file = store_ + "/.viabd.port";
     log_ = store_ + "/.viabd.log";
     std::filesystem::remove(port_file);
-    std::vector<std::string> argv = {VIABD_PATH,    "--store",     store_,   "--listen",
-                                     "127.0.0.1:0", "--port-file", port_file};
+    std::vector<std::string> argv = {VIABD_PATH, "--store",     store_,   "--listen",
+                                     listen_,    "--port-file", port_file};
     argv.insert(argv.end(), args_.begin(), args_.end());
     pid_ = fork();
     if (pid_ == 0) {
@@ -66,6 +66,12 @@ class ServerProcess {
     return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
   }
 
+  // The next Start listens here (a restart on the same port, for clients that stay
+  // connected); 127.0.0.1:0 (any free port) by default.
+  void set_listen(std::string listen) { listen_ = std::move(listen); }
+  int port() const { return port_; }
+  pid_t pid() const { return pid_; }
+
   std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string Log() const {
     std::ifstream in(log_);
@@ -78,6 +84,7 @@ class ServerProcess {
   std::string store_;
   std::vector<std::string> args_;
   std::string log_;
+  std::string listen_ = "127.0.0.1:0";
   pid_t pid_ = -1;
   int port_ = 0;
 };

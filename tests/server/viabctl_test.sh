@@ -68,7 +68,7 @@ rc=0; "$viabd" --store "$work/store" --listen 127.0.0.1:0 2>"$work/err" || rc=$?
 
 # viabd's own start-up errors: a message and exit 1 or 2, never a crash.
 rc=0; "$viabd" --store "$work/other" --listen 256.1.1.1:5 2>"$work/err" || rc=$?
-[ "$rc" = 1 ] && grep -q "viabd: error: --listen" "$work/err" || fail "bad --listen: rc $rc $(cat "$work/err")"
+[ "$rc" = 1 ] && grep -q 'level=error event=start_failed msg="--listen' "$work/err" || fail "bad --listen: rc $rc $(cat "$work/err")"
 rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" 2>"$work/err" || rc=$?
 [ "$rc" = 2 ] && grep -q "tls-key" "$work/err" || fail "--tls-cert alone: rc $rc $(cat "$work/err")"
 rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" --tls-key "$work/none.pem" 2>"$work/err" || rc=$?

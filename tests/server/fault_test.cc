@@ -1,0 +1,283 @@
+// Faults against a real viabd (label server):
+//   KillNineDuringKernelWrite   kill -9 while a finished solve's kernel is being written: the
+//                               half file is never served, the temporary is removed on restart,
+//                               the job runs again and its kernel is whole.
+//   CorruptAndTruncatedKernels  a bit flip (checksum) and a truncation in store files: each is
+//                               refused with its reason in the log, the rest served.
+//   RestartUnderQueryLoad       clients query continuously while viabd is killed (-9, then
+//                               SIGTERM) and restarted on the same port: every client gets
+//                               answers again, none crashes.
+// Disk full is tests/server/disk_full_test.sh (it needs a tmpfs mount).
+#include <poll.h>
+#include <sys/inotify.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "client/viab_client.h"
+#include "gtest/gtest.h"
+#include "solver/kernel_io.h"
+#include "solver/models/examples.h"
+#include "solver/problem.h"
+#include "tests/server/server_process.h"
+
+namespace viab {
+namespace {
+
+namespace fs = std::filesystem;
+using client::ClientOptions;
+using client::ViabClient;
+using testing::ServerProcess;
+
+v1::ProblemSpec Spec(int nodes, uint64_t max_iterations) {
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(
+      testing::ReadFile(std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
+  EXPECT_TRUE(spec.ok()) << spec.status();
+  for (v1::Axis& a : *spec->mutable_axes()) a.set_nodes(nodes);
+  if (max_iterations > 0) {
+    spec->mutable_solver()->set_max_iterations(max_iterations);
+    spec->mutable_solver()->set_tolerance(1e-12);
+  }
+  return *spec;
+}
+
+std::unique_ptr<ViabClient> Connect(const std::string& target, double timeout = 10) {
+  ClientOptions o;
+  o.target = target;
+  o.timeout_seconds = timeout;
+  auto c = ViabClient::Connect(o);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return *std::move(c);
+}
+
+v1::Job WaitFinal(ViabClient& c, const std::string& id, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  v1::Job last;
+  while (std::chrono::steady_clock::now() < end) {
+    absl::StatusOr<v1::Job> j = c.GetJob(id);
+    if (j.ok()) {
+      last = *j;
+      if (last.state() == v1::SUCCEEDED || last.state() == v1::FAILED ||
+          last.state() == v1::CANCELLED) {
+        return last;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return last;
+}
+
+bool WaitForLog(const ServerProcess& s, const std::string& text, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (s.Log().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+std::vector<std::string> TempFiles(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string f = e.path().filename().string();
+    if (f.find(".h5.tmp.") != std::string::npos) out.push_back(e.path().string());
+  }
+  return out;
+}
+
+TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
+  RegisterExampleModels();
+  const std::string store = testing::TempDir("fault-write");
+  ServerProcess server(store, {"--threads", "2", "--checkpoint-every", "600"});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  auto c = Connect(server.target());
+
+  // inotify sees the temporary the moment WriteKernel creates it; writing and fsyncing
+  // 5.8 MB takes far longer than the kill, so the process dies with the file half written.
+  const int in = inotify_init1(IN_CLOEXEC | IN_NONBLOCK);
+  ASSERT_GE(in, 0);
+  ASSERT_GE(inotify_add_watch(in, store.c_str(), IN_CREATE), 0);
+  auto job = c->SubmitSolve(Spec(1201, 5), "big");
+  ASSERT_TRUE(job.ok()) << job.status();
+  std::string temp;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (temp.empty() && std::chrono::steady_clock::now() < end) {
+    pollfd p{in, POLLIN, 0};
+    if (poll(&p, 1, 200) <= 0) continue;
+    alignas(inotify_event) char buf[4096];
+    const ssize_t n = read(in, buf, sizeof buf);
+    for (ssize_t off = 0; off < n;) {
+      const auto* ev = reinterpret_cast<const inotify_event*>(buf + off);
+      if (ev->len > 0 && std::string(ev->name).find(".big.h5.tmp.") == 0) {
+        temp = store + "/" + ev->name;
+        // Let the writer put 1 MiB down first (it cannot finish in this time: the
+        // values alone are 5.8 MB and are fsynced before the rename).
+        std::error_code ec;
+        for (int i = 0; i < 20000 && fs::file_size(temp, ec) < (1u << 20); ++i) {
+          std::this_thread::sleep_for(std::chrono::microseconds(100));
+        }
+        server.Kill(SIGKILL);
+        break;
+      }
+      off += static_cast<ssize_t>(sizeof(inotify_event) + ev->len);
+    }
+  }
+  close(in);
+  ASSERT_FALSE(temp.empty()) << "the kernel's temporary never appeared\n" << server.Log();
+  ASSERT_TRUE(fs::exists(temp)) << "killed after the rename?";
+  EXPECT_FALSE(fs::exists(store + "/big.h5")) << "a kernel file appeared before it was whole";
+  const uint64_t half_bytes = fs::file_size(temp);
+  // What the killed writer left does not read as a kernel: had it been renamed in, the
+  // loader would still have refused it.
+  EXPECT_FALSE(ReadKernel(temp).ok()) << temp << " (" << half_bytes << " bytes) reads";
+  std::printf("killed during the write of %s: %llu bytes on disk\n", temp.c_str(),
+              static_cast<unsigned long long>(half_bytes));
+
+  ASSERT_TRUE(server.Start()) << server.Log();
+  c = Connect(server.target());
+  EXPECT_FALSE(fs::exists(temp)) << "the temporary was not cleaned up";
+  EXPECT_NE(server.Log().find("event=temporary_removed"), std::string::npos) << server.Log();
+  auto list = c->ListKernels();
+  ASSERT_TRUE(list.ok()) << list.status();
+  EXPECT_TRUE(list->empty());  // nothing half-written is served
+  // The job was RUNNING when the server died: re-queued (from scratch: no checkpoint) and
+  // finished; its kernel is whole (ReadKernel checks the CRC) and served.
+  v1::Job done = WaitFinal(*c, job->id(), 60);
+  ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error() << "\n" << server.Log();
+  EXPECT_EQ(done.restarts(), 1u);
+  EXPECT_TRUE(ReadKernel(store + "/big.h5").ok());
+  EXPECT_TRUE(c->Value("big", {{0, 0}}).ok());
+  EXPECT_TRUE(TempFiles(store).empty());
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  fs::remove_all(store);
+}
+
+TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
+  RegisterExampleModels();
+  const std::string store = testing::TempDir("fault-corrupt");
+  ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  auto c = Connect(server.target());
+  auto job = c->SubmitSolve(Spec(201, 0), "di");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  const std::string good = testing::ReadFile(store + "/di.h5");
+  ASSERT_GT(good.size(), 100000u);
+
+  // Copies of a good kernel: one with a flipped bit in its values (the bulk of the file),
+  // one cut in half; written elsewhere and renamed in, as a careful copy would.
+  std::string flipped = good;
+  flipped[flipped.size() * 3 / 4] ^= 0x10;
+  {
+    std::ofstream(store + "/.flip.tmp", std::ios::binary) << flipped;
+    std::ofstream(store + "/.trunc.tmp", std::ios::binary) << good.substr(0, good.size() / 2);
+  }
+  fs::rename(store + "/.flip.tmp", store + "/flipped.h5");
+  fs::rename(store + "/.trunc.tmp", store + "/truncated.h5");
+  EXPECT_TRUE(WaitForLog(server, "skipping " + store + "/flipped.h5", 10)) << server.Log();
+  EXPECT_TRUE(WaitForLog(server, "skipping " + store + "/truncated.h5", 10)) << server.Log();
+  const std::string log = server.Log();
+  EXPECT_NE(log.find("skipping " + store + "/flipped.h5: " + store +
+                     "/flipped.h5: value: checksum mismatch (the file is corrupted)"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("event=kernel_skipped"), std::string::npos);
+
+  auto list = c->ListKernels();
+  ASSERT_TRUE(list.ok()) << list.status();
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_EQ((*list)[0].name(), "di");
+  EXPECT_EQ(c->GetKernel("flipped").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->GetKernel("truncated").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());
+
+  // And on a fresh start: the same refusals, the good kernel served.
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  ASSERT_TRUE(server.Start()) << server.Log();
+  c = Connect(server.target());
+  list = c->ListKernels();
+  ASSERT_TRUE(list.ok());
+  EXPECT_EQ(list->size(), 1u);
+  EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  fs::remove_all(store);
+}
+
+TEST(Faults, RestartUnderQueryLoad) {
+  RegisterExampleModels();
+  const std::string store = testing::TempDir("fault-restart");
+  ServerProcess server(store, {"--threads", "2"});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  {
+    auto c = Connect(server.target());
+    auto job = c->SubmitSolve(Spec(101, 0), "di");
+    ASSERT_TRUE(job.ok()) << job.status();
+    ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  }
+  // Restarts listen on the same port, as a supervisor restarting the service would.
+  server.set_listen("127.0.0.1:" + std::to_string(server.port()));
+  const std::string target = server.target();
+
+  constexpr int kClients = 4;
+  std::atomic<bool> stop{false};
+  std::atomic<int> phase{0};  // bumped after each restart
+  std::vector<std::atomic<int>> ok(kClients), failed(kClients), ok_after(kClients);
+  std::vector<std::thread> clients;
+  for (int t = 0; t < kClients; ++t) {
+    clients.emplace_back([&, t] {
+      // Short deadlines: a call to a dead server fails fast instead of hanging.
+      auto mine = Connect(target, 1.0);
+      std::mt19937 rng(t);
+      std::uniform_real_distribution<double> d(-1, 1);
+      while (!stop.load()) {
+        const int seen = phase.load();
+        absl::Status s = t % 2 == 0
+                             ? mine->Value("di", {{d(rng), d(rng)}}).status()
+                             : mine->Feedback("di", {{{d(rng), d(rng)}, 0.05, {}, {}}}).status();
+        if (s.ok()) {
+          ++ok[t];
+          if (seen == 2) ++ok_after[t];
+        } else {
+          ++failed[t];
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(server.Kill(SIGKILL), -SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(server.Start()) << server.Log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  EXPECT_EQ(server.Kill(SIGTERM), 0) << server.Log();
+  ASSERT_TRUE(server.Start()) << server.Log();
+  const auto restarted = std::chrono::steady_clock::now();
+  phase.store(2);
+  // Every client must get answers again after the last restart (gRPC reconnects with
+  // backoff; 20 s is far beyond its first retries).
+  bool all = false;
+  while (!all && std::chrono::steady_clock::now() - restarted < std::chrono::seconds(20)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    all = true;
+    for (int t = 0; t < kClients; ++t) all = all && ok_after[t].load() >= 10;
+  }
+  const double recovery =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted).count();
+  stop.store(true);
+  for (std::thread& th : clients) th.join();
+  for (int t = 0; t < kClients; ++t) {
+    std::printf("client %d: %d ok, %d failed, %d ok after the last restart\n", t, ok[t].load(),
+                failed[t].load(), ok_after[t].load());
+    EXPECT_GE(ok_after[t].load(), 10) << "client " << t << " never recovered";
+  }
+  std::printf("all clients answered again %.2f s after the last restart\n", recovery);
+  EXPECT_TRUE(all);
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  fs::remove_all(store);
+}
+
+}  // namespace
+}  // namespace viab
