@@ -68,6 +68,43 @@ mpi 2 "$bin" "$tmp/di5.json" -o "$tmp/di5.h5" --threads 1 -q >"$tmp/di5.out" 2>&
 check "max_iterations: exits 0" test $? -eq 0
 check "max_iterations: stops after 5" grep -q "stopped    max_iterations after 5 iterations" "$tmp/di5.out"
 
+# Resume under MPI from a whole-grid kernel (each rank takes its slab of it): continues the
+# iteration count and reaches the same kernel.
+mpi 2 "$bin" "$tmp/di.json" -o "$tmp/di.resumed.h5" --resume "$tmp/di5.h5" --threads 1 -q \
+  >"$tmp/resume.out" 2>&1
+check "resume: exits 0" test $? -eq 0
+check "resume: converged" grep -q "stopped    converged" "$tmp/resume.out"
+check "resume: same kernel" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+  "$tmp/di.1.h5" "$tmp/di.resumed.h5" 1e-4
+
+# SIGTERM to mpirun: every rank stops at the same sweep, rank 0 writes a whole-grid
+# checkpoint, and one process resumes from it. (The 7-D aircraft at 12x12x6^5: ~5 s setup,
+# ~1000 sweeps, long enough to interrupt.)
+variant "$src/examples/reduced_aircraft_paper.json" "$tmp/long.json" \
+  "[a.update(nodes=n) for a, n in zip(d['axes'], [12, 12, 6, 6, 6, 6, 6])]"
+# mpirun itself in the background (not through the function: $! would be a subshell).
+"$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/long.json" -o "$tmp/long.h5" \
+  --threads 1 >"$tmp/long.out" 2>&1 &
+mpirun_pid=$!
+sleep 12
+kill -TERM $mpirun_pid
+wait $mpirun_pid
+check "SIGTERM: the job fails (interrupted)" test $? -ne 0
+check "SIGTERM: rank 0 says where the checkpoint is" grep -q "checkpoint written to" "$tmp/long.out"
+check "SIGTERM: checkpoint written" test -f "$tmp/long.h5.checkpoint.h5"
+variant "$tmp/long.json" "$tmp/long_more.json" "d['solver']['max_iterations']=3000"
+"$bin" "$tmp/long_more.json" -o "$tmp/long.h5" --resume -q --threads 2 >"$tmp/long_resume.out" 2>&1
+check "SIGTERM: one process resumes the MPI checkpoint" test $? -eq 0
+
+# The reference scheme takes the same ghosts (Problem::subdomain) as the fast one.
+variant "$tmp/ring.json" "$tmp/ring_ref.json" "d['solver']['scheme']='REFERENCE'"
+"$bin" "$tmp/ring_ref.json" -o "$tmp/ring_ref.1.h5" --threads 1 -q >/dev/null 2>&1
+check "reference: one process exits 0" test $? -eq 0
+mpi 2 "$bin" "$tmp/ring_ref.json" -o "$tmp/ring_ref.2.h5" --threads 1 -q >/dev/null 2>&1
+check "reference: mpirun -np 2 exits 0" test $? -eq 0
+check "reference: same kernel" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+  "$tmp/ring_ref.1.h5" "$tmp/ring_ref.2.h5" 1e-4
+
 # More ranks than layers along axis 0: refused with a message naming the axis.
 variant "$src/examples/double_integrator.json" "$tmp/thin.json" "d['axes'][0]['nodes']=2"
 mpi 3 "$bin" "$tmp/thin.json" -o "$tmp/thin.h5" -q >"$tmp/thin.out" 2>&1
