@@ -29,6 +29,21 @@ target_compile_options(viab_warnings INTERFACE -Wall -Wextra)
 add_library(viab_optimise INTERFACE)
 target_compile_options(viab_optimise INTERFACE -O3 $<$<BOOL:${VIAB_NATIVE}>:-march=native>)
 
+# Fuzzing (tests/fuzz, docs/fuzzing.md): a clang build of only the API messages, the solver and
+# the libFuzzer targets, instrumented with ASan; nothing else is configured.
+option(VIAB_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+if(VIAB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VIAB_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=address,fuzzer-no-link -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
+  add_subdirectory(proto)
+  add_subdirectory(solver)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 add_subdirectory(proto)
 add_subdirectory(solver)
 add_subdirectory(sim)

@@ -11,6 +11,8 @@ packages=(
   libcairo2-dev fonts-dejavu-core libsqlite3-dev zlib1g-dev
   python3 python3-h5py python3-numpy
   libopenmpi-dev openmpi-bin
+  clang libclang-rt-14-dev libomp-dev
+  podman runc catatonit
 )
 
 missing=()

@@ -1,8 +1,8 @@
 #include "solver/kernel_io.h"
 
 #include <fcntl.h>
-#include <sys/statvfs.h>
 #include <hdf5.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -264,6 +264,24 @@ absl::StatusOr<std::vector<hsize_t>> Dims(hid_t ds) {
   return dims;
 }
 
+// A dataset's claimed size (its dimensions times its element size) comes from the file; it must
+// not exceed the bytes the file actually stores for it, or a few corrupt bytes make the reader
+// allocate gigabytes (found by tests/fuzz/kernel_fuzzer). Our writer never compresses, so the
+// stored size is at least the data size.
+absl::Status CheckStored(hid_t ds, hsize_t count, size_t width, const char* name) {
+  hsize_t bytes = 0;
+  if (__builtin_mul_overflow(count, static_cast<hsize_t>(width), &bytes)) {
+    return absl::DataLossError(absl::StrCat("dataset '", name, "': size overflows"));
+  }
+  const hsize_t stored = H5Dget_storage_size(ds);
+  if (bytes > stored) {
+    return absl::DataLossError(absl::StrCat("dataset '", name, "' claims ", bytes,
+                                            " bytes but the file stores ", stored,
+                                            " (truncated or corrupted)"));
+  }
+  return absl::OkStatus();
+}
+
 template <typename T>
 absl::StatusOr<std::vector<T>> ReadArray(hid_t loc, const char* name, hid_t mem_type) {
   Handle ds(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose);
@@ -271,7 +289,13 @@ absl::StatusOr<std::vector<T>> ReadArray(hid_t loc, const char* name, hid_t mem_
   absl::StatusOr<std::vector<hsize_t>> dims = Dims(ds.get());
   if (!dims.ok()) return dims.status();
   hsize_t count = 1;
-  for (hsize_t d : *dims) count *= d;
+  for (hsize_t d : *dims) {
+    if (d != 0 && count > ~hsize_t{0} / d) {
+      return absl::DataLossError(absl::StrCat("dataset '", name, "': size overflows"));
+    }
+    count *= d;
+  }
+  if (absl::Status s = CheckStored(ds.get(), count, sizeof(T), name); !s.ok()) return s;
   std::vector<T> out(count);
   if (count > 0 && H5Dread(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
     return absl::DataLossError(absl::StrCat("cannot read dataset '", name, "'"));
@@ -290,6 +314,7 @@ absl::StatusOr<std::vector<std::string>> ReadStrings(hid_t loc, const char* name
   absl::StatusOr<std::vector<hsize_t>> dims = Dims(ds.get());
   if (!dims.ok()) return dims.status();
   const hsize_t count = dims->empty() ? 1 : (*dims)[0];
+  if (absl::Status s = CheckStored(ds.get(), count, width, name); !s.ok()) return s;
   std::vector<char> buf(width * count + 1, '\0');
   if (count > 0 && H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) {
     return absl::DataLossError(absl::StrCat("cannot read dataset '", name, "'"));
@@ -377,6 +402,11 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
     for (size_t i = 0; shape_ok && i < n; ++i) shape_ok = dims[i] == static_cast<hsize_t>(nodes[i]);
     if (!shape_ok) return absl::DataLossError("value: shape does not match the axes");
     VIAB_ASSIGN(crc, ReadScalarAttr<uint32_t>(ds.get(), "crc32", H5T_NATIVE_UINT32));
+    if (absl::Status s =
+            CheckStored(ds.get(), static_cast<hsize_t>(k.grid.size()), sizeof(float), "value");
+        !s.ok()) {
+      return s;
+    }
     k.values.resize(k.grid.size());
     if (H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, k.values.data()) < 0) {
       return absl::DataLossError("value: cannot read (truncated file?)");
