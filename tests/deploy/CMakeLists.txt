@@ -1,0 +1,5 @@
+# viabd in a podman container (label deploy); skipped (77) without podman.
+add_test(NAME deploy_container
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_container PROPERTIES LABELS deploy TIMEOUT 120 SKIP_RETURN_CODE 77)
