@@ -58,6 +58,101 @@ uint32_t Crc32(const std::vector<float>& values) {
   return static_cast<uint32_t>(crc);
 }
 
+// The user block in front of the HDF5 part (HDF5 skips it: its superblock sits at 512):
+// magic, the length of the HDF5 part and its CRC-32, little-endian. A file is only ever
+// handed to libhdf5 after this matches, because libhdf5 1.10 crashes on some damaged files
+// (tests/fuzz/known/) and a crash would take viabd down with it.
+constexpr size_t kUserBlock = 512;
+constexpr char kBlockMagic[8] = {'V', 'I', 'A', 'B', 'C', 'R', 'C', '1'};
+
+absl::StatusOr<uint32_t> FileCrc32(std::FILE* f, uint64_t offset, uint64_t length) {
+  if (std::fseek(f, static_cast<long>(offset), SEEK_SET) != 0) {
+    return absl::DataLossError("cannot seek");
+  }
+  std::vector<unsigned char> buf(1 << 20);
+  uLong crc = crc32(0L, Z_NULL, 0);
+  uint64_t left = length;
+  while (left > 0) {
+    const size_t want = static_cast<size_t>(std::min<uint64_t>(left, buf.size()));
+    const size_t got = std::fread(buf.data(), 1, want, f);
+    if (got != want) return absl::DataLossError("shorter than its checksum header says");
+    crc = crc32(crc, buf.data(), static_cast<uInt>(got));
+    left -= got;
+  }
+  return static_cast<uint32_t>(crc);
+}
+
+void PutLe(unsigned char* p, uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) p[i] = static_cast<unsigned char>(v >> (8 * i));
+}
+uint64_t GetLe(const unsigned char* p, int bytes) {
+  uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= static_cast<uint64_t>(p[i]) << (8 * i);
+  return v;
+}
+
+// Fills the user block of a closed HDF5 file with the checksum of everything after it.
+absl::Status SealFile(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "r+b");
+  if (f == nullptr)
+    return absl::InternalError(absl::StrCat("open ", path, ": ", std::strerror(errno)));
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  absl::Status status;
+  if (size < static_cast<long>(kUserBlock)) {
+    status = absl::InternalError(absl::StrCat(path, ": HDF5 file shorter than its user block"));
+  } else {
+    const uint64_t length = static_cast<uint64_t>(size) - kUserBlock;
+    absl::StatusOr<uint32_t> crc = FileCrc32(f, kUserBlock, length);
+    unsigned char block[kUserBlock] = {};
+    std::memcpy(block, kBlockMagic, sizeof kBlockMagic);
+    PutLe(block + 8, length, 8);
+    PutLe(block + 16, crc.ok() ? *crc : 0, 4);
+    if (!crc.ok() || std::fseek(f, 0, SEEK_SET) != 0 ||
+        std::fwrite(block, 1, kUserBlock, f) != kUserBlock || std::fflush(f) != 0) {
+      status = absl::InternalError(absl::StrCat("sealing ", path, ": write failed"));
+    }
+  }
+  std::fclose(f);
+  return status;
+}
+
+// Checks the user block's checksum against the file; the message says what is wrong.
+absl::Status CheckSeal(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
+  unsigned char block[kUserBlock];
+  const size_t got = std::fread(block, 1, kUserBlock, f);
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  absl::Status status;
+  static const unsigned char kHdf5Signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  if (got != kUserBlock || std::memcmp(block, kBlockMagic, sizeof kBlockMagic) != 0) {
+    status = absl::DataLossError(
+        got >= sizeof kHdf5Signature && std::memcmp(block, kHdf5Signature, 8) == 0
+            ? "an HDF5 file without Viab's checksum header (kernel format 1, or not a kernel): "
+              "re-solve it, or re-write it with this version"
+            : "not a Viab kernel file (no checksum header), or its header is damaged");
+  } else {
+    const uint64_t length = GetLe(block + 8, 8);
+    const uint32_t expected = static_cast<uint32_t>(GetLe(block + 16, 4));
+    if (static_cast<uint64_t>(size) != kUserBlock + length) {
+      status = absl::DataLossError(
+          absl::StrCat("truncated or extended: ", size - static_cast<long>(kUserBlock),
+                       " bytes after the header, it says ", length));
+    } else {
+      absl::StatusOr<uint32_t> crc = FileCrc32(f, kUserBlock, length);
+      if (!crc.ok()) {
+        status = crc.status();
+      } else if (*crc != expected) {
+        status = absl::DataLossError("file checksum mismatch (the file is corrupted)");
+      }
+    }
+  }
+  std::fclose(f);
+  return status;
+}
+
 // --- writing ---------------------------------------------------------------------------
 
 bool WriteStringAttr(hid_t obj, const char* name, const std::string& value) {
@@ -106,7 +201,9 @@ bool WriteArray(hid_t loc, const char* name, hid_t mem_type, hid_t file_type,
 }
 
 bool WriteFile(const Kernel& k, const std::string& path) {
-  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return false;
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
   if (!file.ok()) return false;
   const hid_t f = file.get();
   bool ok = WriteStringAttr(f, "format", kKernelFormat) &&
@@ -518,7 +615,8 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
                                               ": HDF5 write failed (disk full or not writable?)"));
     }
   }
-  absl::Status s = SyncPath(tmp, false);
+  absl::Status s = SealFile(tmp);
+  if (s.ok()) s = SyncPath(tmp, false);
   if (!s.ok()) {
     std::remove(tmp.c_str());
     return s;
@@ -536,6 +634,9 @@ absl::StatusOr<Kernel> ReadKernel(const std::string& path) {
   SilenceHdf5();
   if (!std::filesystem::exists(path)) {
     return absl::NotFoundError(absl::StrCat(path, ": no such file"));
+  }
+  if (absl::Status seal = CheckSeal(path); !seal.ok()) {
+    return absl::Status(seal.code(), absl::StrCat(path, ": ", seal.message()));
   }
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     return absl::DataLossError(absl::StrCat(path, ": not an HDF5 file (or truncated)"));

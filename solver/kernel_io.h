@@ -13,11 +13,14 @@
 namespace viab {
 
 inline constexpr char kKernelFormat[] = "viab.kernel";
-inline constexpr int kKernelFormatVersion = 1;
+// 2: a 512-byte HDF5 user block in front carries a CRC-32 of the whole HDF5 part, checked
+// before libhdf5 parses anything (docs/kernel-format.md).
+inline constexpr int kKernelFormatVersion = 2;
 
 absl::Status WriteKernel(const Kernel& kernel, const std::string& path);
 
-// Reads and verifies a kernel file: format, version, shapes, and the CRC-32 of the
+// Reads and verifies a kernel file: the whole-file CRC-32 first (so libhdf5 never parses a
+// damaged file: it can crash on one), then format, version, shapes, and the CRC-32 of the
 // values; any mismatch is an error naming the file and what is wrong.
 absl::StatusOr<Kernel> ReadKernel(const std::string& path);
 

@@ -11,7 +11,7 @@ import numpy as np
 def main(path, min_fraction):
     with h5py.File(path, "r") as f:
         assert f.attrs["format"].decode() == "viab.kernel", f.attrs["format"]
-        assert int(f.attrs["format_version"]) == 1
+        assert int(f.attrs["format_version"]) == 2
         names = [n.decode() for n in f["axes/names"][()]]
         nodes = [int(n) for n in f["axes/nodes"][()]]
         value = f["value"][()]

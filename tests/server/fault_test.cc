@@ -180,10 +180,12 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   EXPECT_TRUE(WaitForLog(server, "skipping " + store + "/flipped.h5", 10)) << server.Log();
   EXPECT_TRUE(WaitForLog(server, "skipping " + store + "/truncated.h5", 10)) << server.Log();
   const std::string log = server.Log();
+  // The whole-file checksum (kernel format 2) refuses both before libhdf5 parses them.
   EXPECT_NE(log.find("skipping " + store + "/flipped.h5: " + store +
-                     "/flipped.h5: value: checksum mismatch (the file is corrupted)"),
+                     "/flipped.h5: file checksum mismatch (the file is corrupted)"),
             std::string::npos)
       << log;
+  EXPECT_NE(log.find("/truncated.h5: truncated or extended"), std::string::npos) << log;
   EXPECT_NE(log.find("event=kernel_skipped"), std::string::npos);
 
   auto list = c->ListKernels();

@@ -135,6 +135,25 @@ TEST(KernelFileTest, CorruptedAndTruncatedFilesAreRefused) {
   EXPECT_FALSE(t.ok());
   EXPECT_NE(t.status().message().find("short.h5"), absl::string_view::npos);
 
+  EXPECT_NE(t.status().message().find("truncated"), absl::string_view::npos) << t.status();
+
+  // Damage to HDF5's own structures (just after the 512-byte checksum header, where the
+  // superblock is) is caught by the whole-file checksum before libhdf5 parses the file.
+  std::string meta = bytes;
+  meta[512 + 40] ^= 0x01;
+  std::ofstream(dir.file("meta.h5"), std::ios::binary) << meta;
+  absl::StatusOr<Kernel> m = ReadKernel(dir.file("meta.h5"));
+  EXPECT_EQ(m.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(m.status().message().find("file checksum mismatch"), absl::string_view::npos)
+      << m.status();
+  // A bare HDF5 file (the HDF5 part without the header, as kernel format 1 wrote them) is
+  // refused by name rather than handed to libhdf5.
+  std::ofstream(dir.file("bare.h5"), std::ios::binary) << bytes.substr(512);
+  absl::StatusOr<Kernel> b = ReadKernel(dir.file("bare.h5"));
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(b.status().message().find("without Viab's checksum header"), absl::string_view::npos)
+      << b.status();
+
   std::ofstream(dir.file("text.h5")) << "hello";
   EXPECT_EQ(ReadKernel(dir.file("text.h5")).status().code(), absl::StatusCode::kDataLoss);
   EXPECT_EQ(ReadKernel(dir.file("missing.h5")).status().code(), absl::StatusCode::kNotFound);
