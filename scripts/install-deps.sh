@@ -9,7 +9,7 @@ packages=(
   libabsl-dev libeigen3-dev libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   libcairo2-dev fonts-dejavu-core libsqlite3-dev zlib1g-dev
-  python3 python3-h5py python3-numpy
+  python3 python3-h5py python3-numpy python3-yaml
   libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev libomp-dev
   podman runc catatonit

@@ -3,3 +3,8 @@ add_test(NAME deploy_container
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_container PROPERTIES LABELS deploy TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The deployment files refer to each other and to the server correctly (python3-yaml).
+add_test(NAME deploy_manifests
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/manifests_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_manifests PROPERTIES LABELS deploy TIMEOUT 60)
