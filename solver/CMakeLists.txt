@@ -23,4 +23,9 @@ target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span
   PRIVATE OpenMP::OpenMP_CXX HDF5::HDF5 ZLIB::ZLIB viab_warnings viab_optimise)
 
+# The 16-lane vector type only crosses functions inside fast_scheme.cc (anonymous namespace), so
+# GCC's note that its ABI differs without AVX-512 (builds without -march=native, e.g. the fuzz
+# build) concerns no interface.
+set_source_files_properties(fast_scheme.cc PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+
 add_subdirectory(mpi)
