@@ -10,6 +10,7 @@ target_link_libraries(ekf_bench PRIVATE viab_ekf benchmark::benchmark viab_warni
 add_executable(flight_bench flight_bench.cc)
 target_link_libraries(flight_bench PRIVATE viab_flight viab_reduced_model benchmark::benchmark
                                            viab_warnings)
+target_compile_definitions(flight_bench PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
 add_executable(server_bench server_bench.cc)
 target_link_libraries(server_bench PRIVATE viab_server viab_client viab_solver viab_warnings)

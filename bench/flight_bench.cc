@@ -3,7 +3,10 @@
 // target (issue 4): at least 20x faster than real time, i.e. under 5 s per flight.
 //
 //   build/bench/flight_bench --benchmark_repetitions=5
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <string>
 
 #include "benchmark/benchmark.h"
 #include "sim/flight/flight.h"
@@ -14,34 +17,14 @@
 namespace viab::sim {
 namespace {
 
-// A small reduced-aircraft kernel (the flight's cost hardly depends on the grid: one
-// interpolation per query corner).
-constexpr char kSpec[] = R"({
-  "name": "flight bench", "model": "reduced_aircraft",
-  "axes": [
-    {"name": "h", "unit": "m", "lower": 9955, "upper": 10045, "nodes": 5},
-    {"name": "V_K", "unit": "m/s", "lower": 170, "upper": 230, "nodes": 5},
-    {"name": "gamma_K", "unit": "deg", "lower": -2, "upper": 2, "nodes": 5},
-    {"name": "chi_K", "unit": "deg", "lower": -1.5, "upper": 1.5, "nodes": 5},
-    {"name": "alpha_K", "unit": "deg", "lower": -1.5, "upper": 8.5, "nodes": 9},
-    {"name": "mu_K", "unit": "deg", "lower": -5, "upper": 5, "nodes": 5},
-    {"name": "delta_T", "unit": "%", "lower": 70, "upper": 110, "nodes": 5}],
-  "controls": [
-    {"name": "alpha_K_c", "unit": "deg", "lower": -3, "upper": 11.5, "count": 3},
-    {"name": "beta_K_c", "unit": "deg", "values": [0]},
-    {"name": "mu_K_c", "unit": "deg", "lower": -10, "upper": 10, "count": 3},
-    {"name": "delta_T_c", "unit": "%", "lower": 80, "upper": 100, "count": 3}],
-  "disturbances": [
-    {"name": "u_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2},
-    {"name": "v_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2},
-    {"name": "w_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2}],
-  "solver": {"horizon_s": 1.0, "threads": 1}
-})";
-
 LocalKernelOracle& Kernel() {
   static LocalKernelOracle* oracle = [] {
     RegisterAircraftModels();
-    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(kSpec));
+    // examples/reduced_aircraft_small.json: the flight's cost hardly depends on the grid (one
+    // interpolation per query corner), so a small kernel solved here will do.
+    std::ifstream in(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_small.json");
+    const std::string spec(std::istreambuf_iterator<char>(in), {});
+    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(spec));
     absl::StatusOr<viab::Kernel> kernel = Solve(*problem);
     return LocalKernelOracle::FromKernel(*std::move(kernel))->release();
   }();

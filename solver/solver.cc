@@ -72,6 +72,34 @@ absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint) {
   return absl::OkStatus();
 }
 
+Progress SweepProgress(const SolverSettings& set, const SolveStats& stats, uint64_t horizon_steps,
+                       double setup_seconds, double sweep_seconds, uint64_t sweeps_done) {
+  Progress pr;
+  pr.iteration = stats.iterations;
+  pr.max_iterations = horizon_steps > 0 ? horizon_steps : set.max_iterations;
+  pr.residual = stats.residual;
+  pr.tolerance = set.tolerance;
+  pr.finite_horizon = horizon_steps > 0;
+  pr.horizon = set.horizon;
+  if (horizon_steps > 0) pr.time = set.horizon * stats.iterations / horizon_steps;
+  pr.kernel_fraction = stats.kernel_fraction;
+  pr.elapsed_seconds = setup_seconds + sweep_seconds;
+  pr.sweeps_per_second = sweep_seconds > 0 ? sweeps_done / sweep_seconds : 0;
+  if (horizon_steps > 0) {
+    pr.fraction_done = static_cast<double>(stats.iterations) / horizon_steps;
+    if (pr.sweeps_per_second > 0) {
+      pr.eta_seconds = (horizon_steps - stats.iterations) / pr.sweeps_per_second;
+    }
+  } else {
+    const double remaining = RemainingSweeps(stats.residual_history, set.tolerance);
+    if (remaining >= 0 && pr.sweeps_per_second > 0) {
+      pr.eta_seconds = remaining / pr.sweeps_per_second;
+      pr.fraction_done = static_cast<double>(stats.iterations) / (stats.iterations + remaining);
+    }
+  }
+  return pr;
+}
+
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control,
                              const Kernel* resume) {
   const Clock::time_point start = Clock::now();
@@ -123,30 +151,7 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
     const double elapsed = Seconds(sweeps_start);
     const uint64_t done = stats.iterations - first_iteration;
     if (control.on_progress) {
-      Progress pr;
-      pr.iteration = stats.iterations;
-      pr.max_iterations = horizon_steps > 0 ? horizon_steps : set.max_iterations;
-      pr.residual = stats.residual;
-      pr.tolerance = set.tolerance;
-      pr.finite_horizon = horizon_steps > 0;
-      pr.horizon = set.horizon;
-      if (horizon_steps > 0) pr.time = set.horizon * stats.iterations / horizon_steps;
-      pr.kernel_fraction = stats.kernel_fraction;
-      pr.elapsed_seconds = setup + elapsed;
-      pr.sweeps_per_second = elapsed > 0 ? done / elapsed : 0;
-      if (horizon_steps > 0) {
-        pr.fraction_done = static_cast<double>(stats.iterations) / horizon_steps;
-        if (pr.sweeps_per_second > 0) {
-          pr.eta_seconds = (horizon_steps - stats.iterations) / pr.sweeps_per_second;
-        }
-      } else {
-        const double remaining = RemainingSweeps(stats.residual_history, set.tolerance);
-        if (remaining >= 0 && pr.sweeps_per_second > 0) {
-          pr.eta_seconds = remaining / pr.sweeps_per_second;
-          pr.fraction_done = static_cast<double>(stats.iterations) / (stats.iterations + remaining);
-        }
-      }
-      control.on_progress(pr);
+      control.on_progress(SweepProgress(set, stats, horizon_steps, setup, elapsed, done));
     }
     if (horizon_steps == 0 && sweep.residual_rate <= set.tolerance_rate()) {
       stats.stop_reason = "converged";

@@ -38,6 +38,11 @@ struct SolveControl {
   double checkpoint_seconds = 0;
 };
 
+// The progress report after a sweep (shared by the single-process and the MPI loop): rate,
+// ETA (from the horizon, or from the residual history's decay towards the tolerance).
+Progress SweepProgress(const SolverSettings& set, const SolveStats& stats, uint64_t horizon_steps,
+                       double setup_seconds, double sweep_seconds, uint64_t sweeps_done);
+
 // resume: a checkpoint of the same problem to continue from.
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control = {},
                              const Kernel* resume = nullptr);

@@ -84,4 +84,21 @@ double ElevatorForPitchBalance(const Aircraft& aircraft, const Atmosphere& atm,
   return -f.moment_b.y() / (qsc * cm_eta);
 }
 
+ReducedState ReducedStateOf(double h, const Vec3& v_k_o, const Mat3& r_ob, double delta_t) {
+  const PathAngles path = PathFromVelocityO(v_k_o);
+  // R_BK = R_BO R_OK = R_OB' R_KO'.
+  const KinematicAngles k =
+      KinematicAnglesFromRotation(r_ob.transpose() * RotKO(path.chi_k, path.gamma_k).transpose());
+  ReducedState x;
+  x.h = h;
+  x.v_k = path.speed;
+  x.gamma_k = path.gamma_k;
+  x.chi_k = path.chi_k;
+  x.alpha_k = k.alpha_k;
+  x.beta_k = k.beta_k;
+  x.mu_k = k.mu_k;
+  x.delta_t = delta_t;
+  return x;
+}
+
 }  // namespace viab::aircraft

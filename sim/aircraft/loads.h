@@ -69,6 +69,11 @@ struct ReducedState {
   double delta_t = 0.0;
 };
 
+// The reduced state of a rigid body (what the 6-DOF plant is, and what the EKF estimates):
+// the path angles of (V_K)_O and the kinematic angles of the body about them (eq. 14);
+// r_ob = R_OB, h = -z_O. One definition, so plant, estimator and kernel queries agree.
+ReducedState ReducedStateOf(double h, const Vec3& v_k_o, const Mat3& r_ob, double delta_t);
+
 struct ForcesK {
   Vec3 aero;      // (F_A)_K
   Vec3 thrust;    // (F_P)_K

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "sim/aircraft/frames.h"
+#include "sim/aircraft/loads.h"
 
 namespace viab::sim {
 namespace {
@@ -292,17 +293,14 @@ NavigationEstimate Ekf::Estimate() const {
   e.accel_bias = b_a_;
   e.omega_b = have_imu_ ? Vec3(last_imu_.gyro - b_g_) : Vec3::Zero();
   e.altitude = -p_o_.z();
-  const aircraft::PathAngles path = aircraft::PathFromVelocityO(v_o_);
-  e.ground_speed = path.speed;
-  e.gamma_k = path.gamma_k;
-  e.chi_k = path.chi_k;
-  // R_BK = R_BO R_OK = R_BO R_KO'.
-  const Mat3 r_bk =
-      q_ob_.toRotationMatrix().transpose() * aircraft::RotKO(path.chi_k, path.gamma_k).transpose();
-  const aircraft::KinematicAngles k = aircraft::KinematicAnglesFromRotation(r_bk);
-  e.alpha_k = k.alpha_k;
-  e.beta_k = k.beta_k;
-  e.mu_k = k.mu_k;
+  const aircraft::ReducedState x =
+      aircraft::ReducedStateOf(e.altitude, v_o_, q_ob_.toRotationMatrix(), 0.0);
+  e.ground_speed = x.v_k;
+  e.gamma_k = x.gamma_k;
+  e.chi_k = x.chi_k;
+  e.alpha_k = x.alpha_k;
+  e.beta_k = x.beta_k;
+  e.mu_k = x.mu_k;
   e.covariance = p_;
   return e;
 }

@@ -44,21 +44,6 @@ TruthSample Truth(const AircraftPlant& plant) {
   return t;
 }
 
-// The reduced state the controllers work with, from the navigation solution; delta_T is the
-// engine control's own report.
-aircraft::ReducedState Estimated(const NavigationEstimate& nav, double delta_t) {
-  aircraft::ReducedState x;
-  x.h = nav.altitude;
-  x.v_k = nav.ground_speed;
-  x.gamma_k = nav.gamma_k;
-  x.chi_k = nav.chi_k;
-  x.alpha_k = nav.alpha_k;
-  x.beta_k = nav.beta_k;
-  x.mu_k = nav.mu_k;
-  x.delta_t = delta_t;
-  return x;
-}
-
 Vec3 AirspeedFromAirData(const AirDataMeasurement& a) {
   return a.airspeed * Vec3(std::cos(a.alpha) * std::cos(a.beta), std::sin(a.beta),
                            std::sin(a.alpha) * std::cos(a.beta));
@@ -239,7 +224,9 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
         measurement = PerfectMeasurement(*plant);
       } else {
         const NavigationEstimate nav = ekf->Estimate();
-        measurement.x = Estimated(nav, plant->delta_t());
+        // delta_T: the engine control's own report, not estimated.
+        measurement.x = aircraft::ReducedStateOf(nav.altitude, nav.velocity_o,
+                                                 nav.q_ob.toRotationMatrix(), plant->delta_t());
         measurement.omega_b = nav.omega_b;
         measurement.airspeed_b = airspeed_b;
         measurement.specific_force_b = specific_force_b;

@@ -129,20 +129,7 @@ aircraft::EulerAngles AircraftPlant::Euler() const {
 
 aircraft::ReducedState AircraftPlant::ReducedView() const {
   const Mat3 r_ob = RotOB();
-  const aircraft::PathAngles path = aircraft::PathFromVelocityO(r_ob * velocity_b_);
-  // R_BK = R_BO R_OK = R_OB^T R_KO^T.
-  const Mat3 r_bk = r_ob.transpose() * aircraft::RotKO(path.chi_k, path.gamma_k).transpose();
-  const aircraft::KinematicAngles k = aircraft::KinematicAnglesFromRotation(r_bk);
-  aircraft::ReducedState x;
-  x.h = altitude();
-  x.v_k = path.speed;
-  x.gamma_k = path.gamma_k;
-  x.chi_k = path.chi_k;
-  x.alpha_k = k.alpha_k;
-  x.beta_k = k.beta_k;
-  x.mu_k = k.mu_k;
-  x.delta_t = delta_t_;
-  return x;
+  return aircraft::ReducedStateOf(altitude(), r_ob * velocity_b_, r_ob, delta_t_);
 }
 
 void AircraftPlant::Step(const SurfaceCommands& command, const Vec3& wind_b) {

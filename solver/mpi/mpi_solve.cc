@@ -277,24 +277,7 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
 
     const uint64_t done = stats.iterations - first_iteration;
     if (rank == 0 && control.on_progress) {
-      Progress pr;
-      pr.iteration = stats.iterations;
-      pr.max_iterations = horizon_steps > 0 ? horizon_steps : set.max_iterations;
-      pr.residual = stats.residual;
-      pr.tolerance = set.tolerance;
-      pr.finite_horizon = horizon_steps > 0;
-      pr.horizon = set.horizon;
-      if (horizon_steps > 0) pr.time = set.horizon * stats.iterations / horizon_steps;
-      pr.kernel_fraction = stats.kernel_fraction;
-      pr.elapsed_seconds = setup + elapsed;
-      pr.sweeps_per_second = elapsed > 0 ? done / elapsed : 0;
-      if (horizon_steps > 0) {
-        pr.fraction_done = static_cast<double>(stats.iterations) / horizon_steps;
-        if (pr.sweeps_per_second > 0) {
-          pr.eta_seconds = (horizon_steps - stats.iterations) / pr.sweeps_per_second;
-        }
-      }
-      control.on_progress(pr);
+      control.on_progress(SweepProgress(set, stats, horizon_steps, setup, elapsed, done));
     }
     if (horizon_steps == 0 && residual_rate <= set.tolerance_rate()) {
       stats.stop_reason = "converged";

@@ -10,22 +10,10 @@ src=$4
 tmp=$(mktemp -d)
 server_pid=
 trap '[ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null; rm -rf "$tmp"' EXIT
-failures=0
-pass=0
-check() {  # check NAME CONDITION-COMMAND...
-  local name=$1
-  shift
-  if "$@"; then
-    pass=$((pass + 1))
-  else
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
-contains() { grep -q -- "$2" "$1"; }
+. "$src/tests/lib/checks.sh"
 
 mkdir -p "$tmp/store"
-"$solve" -q "$src/tests/cli/reduced_small.json" -o "$tmp/store/small.h5" >/dev/null
+"$solve" -q "$src/examples/reduced_aircraft_small.json" -o "$tmp/store/small.h5" >/dev/null
 check "test kernel solved" test -s "$tmp/store/small.h5"
 
 # In process: two wind cases, trajectories, the paper's figures, a summary line per flight.
@@ -82,5 +70,4 @@ for i in 1 2 3 4; do
   check "simulator $i wrote its trajectory" test -s "$tmp/multi$i/trajectory_dryden_3.csv"
 done
 
-echo "viabsim_cli_test: $pass passed, $failures failed"
-exit $((failures > 0))
+checks_summary viabsim_cli_test

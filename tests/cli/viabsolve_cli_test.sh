@@ -6,19 +6,7 @@ bin=$1
 src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-pass=0
-check() {  # check NAME CONDITION-COMMAND...
-  local name=$1
-  shift
-  if "$@"; then
-    pass=$((pass + 1))
-  else
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
-contains() { grep -q -- "$2" "$1"; }
+. "$src/tests/lib/checks.sh"
 
 # Solve the shipped example; summary, file, picture.
 "$bin" "$src/examples/double_integrator.json" -o "$tmp/di.h5" >"$tmp/solve.out" 2>"$tmp/solve.err"
@@ -94,5 +82,4 @@ sys.exit(0 if mismatch < 0.005 else 1)
 PY
 check "resumed kernel equals the uninterrupted one" test $? -eq 0
 
-echo "viabsolve_cli_test: $pass passed, $failures failed"
-test $failures -eq 0
+checks_summary viabsolve_cli_test

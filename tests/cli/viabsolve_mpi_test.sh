@@ -9,12 +9,7 @@ mpiexec=$2
 src=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-check() {  # check NAME COMMAND...
-  local name=$1
-  shift
-  if "$@"; then echo "ok: $name"; else echo "FAIL: $name" >&2; failures=$((failures + 1)); fi
-}
+. "$src/tests/lib/checks.sh"
 # Root in CI containers; two ranks on however many cores; no ptrace-based single copy
 # (not allowed in most containers).
 export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1
@@ -40,7 +35,7 @@ cat >"$tmp/ring.json" <<'JSON'
 JSON
 # The 7-D aircraft at a finite horizon: Jacobi steps in both, so the iterates agree to
 # float rounding.
-cp "$src/tests/cli/reduced_small.json" "$tmp/reduced.json"
+cp "$src/examples/reduced_aircraft_small.json" "$tmp/reduced.json"
 
 for case in "di 1e-4" "ring 1e-4" "reduced 1e-5"; do
   set -- $case
@@ -111,5 +106,4 @@ mpi 3 "$bin" "$tmp/thin.json" -o "$tmp/thin.h5" -q >"$tmp/thin.out" 2>&1
 check "too many ranks: fails" test $? -ne 0
 check "too many ranks: names the axis" grep -q "axis 0 ('x') has 2 nodes" "$tmp/thin.out"
 
-echo "viabsolve_mpi: $failures failure(s)"
-exit $((failures > 0))
+checks_summary viabsolve_mpi

@@ -48,6 +48,7 @@ add_executable(viability_controller_test viability_controller_test.cc)
 target_link_libraries(viability_controller_test PRIVATE viab_viability viab_reduced_model
   GTest::gtest_main viab_warnings)
 target_include_directories(viability_controller_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(viability_controller_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(viability_controller_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 
 # The closed-loop flight against a kernel solved in the test.
@@ -55,4 +56,5 @@ add_executable(flight_test flight_test.cc)
 target_link_libraries(flight_test PRIVATE viab_flight viab_reduced_model GTest::gtest_main
                                           viab_warnings)
 target_include_directories(flight_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(flight_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(flight_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)

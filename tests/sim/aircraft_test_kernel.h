@@ -3,7 +3,10 @@
 #ifndef VIAB_TESTS_SIM_AIRCRAFT_TEST_KERNEL_H_
 #define VIAB_TESTS_SIM_AIRCRAFT_TEST_KERNEL_H_
 
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <string>
 
 #include "gtest/gtest.h"
 #include "sim/reduced/reduced_model.h"
@@ -13,28 +16,6 @@
 #include "solver/solver.h"
 
 namespace viab::sim {
-
-inline constexpr char kSpec[] = R"({
-  "name": "controller test", "model": "reduced_aircraft",
-  "axes": [
-    {"name": "h", "unit": "m", "lower": 9955, "upper": 10045, "nodes": 5},
-    {"name": "V_K", "unit": "m/s", "lower": 170, "upper": 230, "nodes": 5},
-    {"name": "gamma_K", "unit": "deg", "lower": -2, "upper": 2, "nodes": 5},
-    {"name": "chi_K", "unit": "deg", "lower": -1.5, "upper": 1.5, "nodes": 5},
-    {"name": "alpha_K", "unit": "deg", "lower": 0, "upper": 6, "nodes": 7},
-    {"name": "mu_K", "unit": "deg", "lower": -6, "upper": 6, "nodes": 5},
-    {"name": "delta_T", "unit": "%", "lower": 70, "upper": 110, "nodes": 5}],
-  "controls": [
-    {"name": "alpha_K_c", "unit": "deg", "lower": -3, "upper": 11.5, "count": 3},
-    {"name": "beta_K_c", "unit": "deg", "values": [0]},
-    {"name": "mu_K_c", "unit": "deg", "lower": -10, "upper": 10, "count": 3},
-    {"name": "delta_T_c", "unit": "%", "lower": 80, "upper": 100, "count": 3}],
-  "disturbances": [
-    {"name": "u_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2},
-    {"name": "v_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2},
-    {"name": "w_W", "unit": "m/s", "lower": -3, "upper": 3, "count": 2}],
-  "solver": {"horizon_s": 1.0}
-})";
 
 inline ModelRegistry& Registry() {
   static ModelRegistry* registry = [] {
@@ -59,8 +40,15 @@ inline std::shared_ptr<KernelOracle> SolveKernel(const char* json) {
   return std::shared_ptr<KernelOracle>(*std::move(oracle));
 }
 
+// examples/reduced_aircraft_small.json (the demo's box, coarse grid, 2 s horizon).
+inline std::string SmallAircraftSpec() {
+  std::ifstream in(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_small.json");
+  EXPECT_TRUE(in.good()) << "cannot read examples/reduced_aircraft_small.json";
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 inline std::shared_ptr<KernelOracle> AircraftKernel() {
-  static std::shared_ptr<KernelOracle> kernel = SolveKernel(kSpec);
+  static std::shared_ptr<KernelOracle> kernel = SolveKernel(SmallAircraftSpec().c_str());
   return kernel;
 }
 
