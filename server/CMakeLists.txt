@@ -6,6 +6,7 @@ add_library(viab_server
   kernel_store.cc
   job_store.cc
   solve_manager.cc
+  solve_launcher.cc
   services.cc
   server.cc
   log.cc

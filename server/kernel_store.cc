@@ -1,8 +1,13 @@
 #include "server/kernel_store.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
@@ -41,9 +46,11 @@ absl::Status ValidateKernelName(const std::string& name) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
-                                                                   const std::string& path,
-                                                                   const ModelRegistry& registry) {
+namespace {
+
+absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& name,
+                                                          const std::string& path,
+                                                          const ModelRegistry& registry) {
   absl::StatusOr<Kernel> kernel = ReadKernel(path);
   if (!kernel.ok()) return kernel.status();
   auto loaded = std::make_shared<LoadedKernel>();
@@ -71,7 +78,17 @@ absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::st
     loaded->value_max = *hi;
   }
   loaded->kernel = *std::move(kernel);
-  return std::shared_ptr<const LoadedKernel>(std::move(loaded));
+  return loaded;
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
+                                                                   const std::string& path,
+                                                                   const ModelRegistry& registry) {
+  absl::StatusOr<std::shared_ptr<LoadedKernel>> k = LoadMutable(name, path, registry);
+  if (!k.ok()) return k.status();
+  return std::shared_ptr<const LoadedKernel>(*std::move(k));
 }
 
 std::string KernelStore::PathOf(const std::string& name) const {
@@ -202,6 +219,36 @@ absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
            {"bytes", (*k)->file_bytes}});
   Swap(name, *std::move(k));
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Adopt(const std::string& name,
+                                                                       const std::string& path) {
+  if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  std::lock_guard<std::mutex> scan_lock(scan_mu_);
+  // Loaded before the rename: a file that does not read never replaces a served kernel.
+  absl::StatusOr<std::shared_ptr<LoadedKernel>> k =
+      LoadMutable(name, path, ModelRegistry::Global());
+  if (!k.ok()) return k.status();
+  const std::string target = PathOf(name);
+  if (std::rename(path.c_str(), target.c_str()) != 0) {
+    return absl::InternalError(
+        absl::StrCat("renaming ", path, " to ", target, ": ", std::strerror(errno)));
+  }
+  // The rename is durable only once the directory is on disk, as WriteKernel does.
+  if (const int dfd = open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+    fsync(dfd);
+    close(dfd);
+  }
+  (*k)->path = target;
+  (*k)->stamp = StampOf(target);
+  LogInfo("kernel_stored", absl::StrCat("stored ", target, " (from ", path, ")"),
+          {{"path", target},
+           {"kernel", name},
+           {"nodes", static_cast<int64_t>((*k)->kernel.grid.size())},
+           {"bytes", (*k)->file_bytes}});
+  std::shared_ptr<const LoadedKernel> loaded = *std::move(k);
+  Swap(name, loaded);
+  return loaded;
 }
 
 absl::Status KernelStore::Delete(const std::string& name) {

@@ -73,6 +73,12 @@ class KernelStore {
   // Writes the kernel atomically to STORE/NAME.h5, loads it and swaps it in: queryable at
   // once, and a reader of the file never sees half of it.
   absl::Status Put(const std::string& name, const Kernel& kernel);
+  // Takes over a whole kernel file written elsewhere in the store's file system (a launched
+  // solve's output in .jobs/): verifies it by loading it, renames it to STORE/NAME.h5 and
+  // swaps it in, so the store never serves (or rescans) a half-written file. Returns the
+  // loaded kernel. On error the file is left where it was.
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> Adopt(const std::string& name,
+                                                            const std::string& path);
   absl::Status Delete(const std::string& name);
 
   // Removes the temporaries (.NAME.h5.tmp.PID, in the store and in .jobs/) that a writer

@@ -6,6 +6,8 @@
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
 //         [--solve-nice 10] [--port-file FILE] [--log-format text|json]
 //         [--metrics-listen 127.0.0.1:9464]
+//         [--launcher in-process|mpirun [--mpi-ranks 2] [--mpirun PATH] [--mpirun-args "ARGS"]
+//          [--viabsolve PATH]]
 //
 // SIGTERM / SIGINT drain: running jobs checkpoint, calls in flight finish (5 s grace), exit 0.
 #include <pthread.h>
@@ -17,7 +19,9 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "server/log.h"
 #include "server/server.h"
 #include "sim/reduced/reduced_model.h"
@@ -67,10 +71,69 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--metrics-listen", o.metrics_listen,
                  "serve Prometheus metrics on http://HOST:PORT/metrics (default: off)");
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--launcher", o.launcher,
+                 "how a job's solve runs: in-process (worker threads of viabd) or mpirun "
+                 "(MPIRUN ARGS -n RANKS VIABSOLVE ..., a process group per job)")
+      ->capture_default_str();
+  // Strings, checked below: a bad value must exit 2 naming the flag, like every start error.
+  std::string mpi_ranks, mpirun_args;
+  auto* ranks_opt =
+      app.add_option("--mpi-ranks", mpi_ranks, "mpirun launcher: MPI ranks per job (default 2)");
+  auto* mpirun_opt = app.add_option("--mpirun", o.mpirun.mpirun,
+                                    "mpirun launcher: the launcher program (default: mpirun on "
+                                    "PATH)");
+  auto* args_opt = app.add_option("--mpirun-args", mpirun_args,
+                                  "mpirun launcher: extra arguments before -n, split on spaces "
+                                  "(e.g. --mpirun-args=\"--oversubscribe --bind-to none\")");
+  auto* viabsolve_opt = app.add_option(
+      "--viabsolve", o.mpirun.viabsolve,
+      "mpirun launcher: the viabsolve to run (default: beside viabd, in its build tree, or on "
+      "PATH)");
+  // "--mpirun-args --oversubscribe" would read as a flag of viabd's own; the value of this
+  // option is always the next word.
+  std::vector<std::string> joined;
+  joined.reserve(static_cast<size_t>(argc));  // args keeps pointers into it
+  std::vector<char*> args(argv, argv + argc);
+  for (size_t i = 1; i + 1 < args.size(); ++i) {
+    if (std::string(args[i]) == "--mpirun-args") {
+      joined.push_back(std::string("--mpirun-args=") + args[i + 1]);
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i),
+                 args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+      args.insert(args.begin() + static_cast<std::ptrdiff_t>(i), joined.back().data());
+    }
+  }
+  try {
+    app.parse(static_cast<int>(args.size()), args.data());
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
   viab::server::SetLogFormat(*viab::server::ParseLogFormat(log_format));
   using viab::server::LogError;
   using viab::server::LogInfo;
+  auto usage_error = [](const std::string& flag, const std::string& msg) {
+    LogError("start_failed", msg, {{"flag", flag}});
+    return 2;
+  };
+  if (o.launcher != "in-process" && o.launcher != "mpirun") {
+    return usage_error("--launcher",
+                       "--launcher " + o.launcher + ": expected in-process or mpirun");
+  }
+  if (o.launcher != "mpirun") {
+    for (auto [opt, flag] : {std::pair{ranks_opt, "--mpi-ranks"},
+                             {mpirun_opt, "--mpirun"},
+                             {args_opt, "--mpirun-args"},
+                             {viabsolve_opt, "--viabsolve"}}) {
+      if (opt->count() > 0) {
+        return usage_error(flag, std::string(flag) + ": only with --launcher=mpirun");
+      }
+    }
+  }
+  if (!mpi_ranks.empty() && (!absl::SimpleAtoi(mpi_ranks, &o.mpirun.ranks) || o.mpirun.ranks < 1 ||
+                             o.mpirun.ranks > 4096)) {
+    return usage_error("--mpi-ranks",
+                       "--mpi-ranks " + mpi_ranks + ": expected a whole number from 1 to 4096");
+  }
+  o.mpirun.mpirun_args = absl::StrSplit(mpirun_args, ' ', absl::SkipEmpty());
 
   if (!token_file.empty()) {
     std::ifstream in(token_file);
@@ -110,6 +173,7 @@ int main(int argc, char** argv) {
            {"kernels", (*server)->kernels_loaded()},
            {"token", !o.token.empty()},
            {"tls", !o.tls_cert.empty()},
+           {"launcher", (*server)->launcher()},
            {"metrics_port", (*server)->metrics_port()}});
   if (!port_file.empty()) {
     const std::string tmp = port_file + ".tmp";

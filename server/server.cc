@@ -35,7 +35,20 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
   }
   if (options.max_batch < 1) return absl::InvalidArgumentError("--max-batch: must be >= 1");
+  // Checked before the store is touched: a bad flag is refused with nothing changed.
+  std::unique_ptr<SolveLauncher> launcher;
+  if (options.launcher == "mpirun") {
+    absl::StatusOr<std::unique_ptr<MpirunLauncher>> l = MpirunLauncher::Create(options.mpirun);
+    if (!l.ok()) return l.status();
+    launcher = *std::move(l);
+  } else if (options.launcher == "in-process") {
+    launcher = std::make_unique<InProcessLauncher>();
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--launcher ", options.launcher, ": expected in-process or mpirun"));
+  }
   std::unique_ptr<Server> s(new Server());
+  s->launcher_ = launcher->Describe();
   s->kernels_ = std::make_unique<KernelStore>(options.store);
   absl::StatusOr<int> loaded = s->kernels_->LoadAll();
   if (!loaded.ok()) return loaded.status();
@@ -63,7 +76,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   so.threads = options.threads;
   so.checkpoint_seconds = options.checkpoint_seconds;
   so.nice = options.solve_nice;
-  s->manager_ = std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so);
+  s->manager_ =
+      std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so, std::move(launcher));
   if (absl::Status st = s->manager_->Recover(); !st.ok()) return st;
 
   s->auth_ = std::make_unique<Authorizer>(options.token);

@@ -18,6 +18,7 @@
 #include "server/kernel_store.h"
 #include "server/metrics.h"
 #include "server/services.h"
+#include "server/solve_launcher.h"
 #include "server/solve_manager.h"
 
 namespace viab::server {
@@ -35,6 +36,8 @@ struct ServerOptions {
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
+  std::string launcher = "in-process";  // or "mpirun" (server/solve_launcher.h)
+  MpirunOptions mpirun;                 // with launcher "mpirun"
 };
 
 class Server {
@@ -44,6 +47,8 @@ class Server {
 
   int port() const { return port_; }
   int kernels_loaded() const { return kernels_loaded_; }
+  // How jobs run, for the log: "in-process" or the mpirun command's shape.
+  const std::string& launcher() const { return launcher_; }
   // The metrics endpoint's port (0 when --metrics-listen is off).
   int metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
   // Health turns NOT_SERVING, running jobs checkpoint (they resume on the next start), and
@@ -73,6 +78,7 @@ class Server {
   int lock_fd_ = -1;
   int port_ = 0;
   int kernels_loaded_ = 0;
+  std::string launcher_;
   bool shut_down_ = false;
 };
 

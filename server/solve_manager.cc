@@ -37,10 +37,16 @@ void CopyProgress(const Progress& p, v1::JobProgress* out) {
 }
 
 // The spec as the server will solve it: the server's thread count where the spec has none.
-absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads) {
+absl::StatusOr<v1::ProblemSpec> JobSpec(const std::string& spec_json, int threads) {
   absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(spec_json);
   if (!spec.ok()) return spec.status();
   if (spec->solver().threads() == 0 && threads > 0) spec->mutable_solver()->set_threads(threads);
+  return spec;
+}
+
+absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads) {
+  absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, threads);
+  if (!spec.ok()) return spec.status();
   return BuildProblem(*spec);
 }
 
@@ -48,8 +54,12 @@ absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int thread
 
 bool IsFinal(v1::JobState s) { return s == v1::SUCCEEDED || s == v1::FAILED || s == v1::CANCELLED; }
 
-SolveManager::SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options)
-    : kernels_(kernels), jobs_(jobs), options_(options) {}
+SolveManager::SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options,
+                           std::unique_ptr<SolveLauncher> launcher)
+    : kernels_(kernels),
+      jobs_(jobs),
+      options_(options),
+      launcher_(launcher ? std::move(launcher) : std::make_unique<InProcessLauncher>()) {}
 
 SolveManager::~SolveManager() { Shutdown(); }
 
@@ -219,8 +229,9 @@ absl::StatusOr<v1::Job> SolveManager::Cancel(const std::string& id) {
           absl::StrCat("job ", id, " has already ended (", v1::JobState_Name(state), ")"));
     }
     if (state == v1::RUNNING) {
-      // The worker sees the flag after the current sweep and finishes the job as CANCELLED.
-      e->cancel_requested = true;
+      // The worker sees the flag after the current sweep (or its command's exit) and
+      // finishes the job as CANCELLED.
+      e->cancel_requested.store(true);
       e->stop.store(true);
       return e->record.job;
     }
@@ -309,7 +320,8 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
   // it leaves the file (written atomically, so whole) and the old row.
   std::error_code exists_ec;
   if (fs::exists(CheckpointPath(id), exists_ec)) checkpoint_path = CheckpointPath(id);
-  absl::StatusOr<Problem> problem = BuildJobProblem(spec_json, options_.threads);
+  absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, options_.threads);
+  absl::StatusOr<Problem> problem = spec.ok() ? BuildProblem(*spec) : spec.status();
   if (!problem.ok()) {
     Finish(e, v1::FAILED, absl::StrCat("spec: ", problem.status().message()));
     return;
@@ -332,11 +344,19 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     }
   }
   const std::string cp = CheckpointPath(id);
-  SolveControl control;
-  control.stop = &e->stop;
-  auto last_notify = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  LaunchRequest req;
+  req.job_id = id;
+  req.spec_json = SpecToJson(*spec);
+  req.problem = &*problem;
   int64_t last_iteration = resume ? static_cast<int64_t>(resume->stats.iterations) : 0;
-  control.on_progress = [&](const Progress& p) {
+  req.resume = std::move(resume);
+  req.checkpoint_path = cp;
+  req.work_dir = (fs::path(kernels_->dir()) / ".jobs").string();
+  req.checkpoint_seconds = options_.checkpoint_seconds;
+  req.stop = &e->stop;
+  req.cancel = &e->cancel_requested;
+  auto last_notify = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  req.on_progress = [&](const Progress& p) {
     // Counted before the throttle below: the metric counts every sweep of this process.
     if (static_cast<int64_t>(p.iteration) > last_iteration) {
       iterations_total_.fetch_add(static_cast<uint64_t>(p.iteration - last_iteration));
@@ -353,43 +373,51 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     }
     change_cv_.notify_all();
   };
-  control.checkpoint_seconds = options_.checkpoint_seconds;
-  control.on_checkpoint = [&](const Kernel& k) {
-    if (absl::Status s = WriteKernel(k, cp); !s.ok()) {
-      LogWarn("job_checkpoint_failed", absl::StrCat("job ", id, ": checkpoint: ", s.message()),
-              {{"job", id}, {"reason", s.message()}});
-      return;
-    }
+  req.on_checkpoint = [&](uint64_t) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       e->record.checkpoint_path = cp;
     }
     Persist(e);
   };
-  absl::StatusOr<Kernel> kernel = Solve(*problem, control, resume ? &*resume : nullptr);
+  absl::StatusOr<LaunchOutcome> outcome = launcher_->Run(req);
   std::error_code ec;
-  if (!kernel.ok()) {
-    Finish(e, v1::FAILED, std::string(kernel.status().message()));
+  if (!outcome.ok()) {
+    Finish(e, v1::FAILED, std::string(outcome.status().message()));
     return;
   }
-  if (kernel->complete) {
+  if (outcome->complete) {
     std::string name;
     {
       std::lock_guard<std::mutex> lock(mu_);
       name = e->record.job.name();
-      e->record.job.mutable_progress()->set_iteration(kernel->stats.iterations);
-      e->record.job.mutable_progress()->set_residual(kernel->stats.residual);
-      e->record.job.mutable_progress()->set_kernel_fraction(kernel->stats.kernel_fraction);
-      e->record.job.mutable_progress()->set_elapsed_seconds(kernel->stats.wall_seconds);
-      e->record.job.mutable_progress()->set_eta_seconds(0);
-      e->record.job.mutable_progress()->set_fraction_done(1);
     }
-    if (absl::Status s = kernels_->Put(name, *kernel); !s.ok()) {
-      Finish(e, v1::FAILED, absl::StrCat("storing the kernel: ", s.message()));
-      return;
+    SolveStats stats;
+    if (outcome->kernel) {
+      stats = outcome->kernel->stats;
+      if (absl::Status s = kernels_->Put(name, *outcome->kernel); !s.ok()) {
+        Finish(e, v1::FAILED, absl::StrCat("storing the kernel: ", s.message()));
+        return;
+      }
+    } else {
+      absl::StatusOr<std::shared_ptr<const LoadedKernel>> k =
+          kernels_->Adopt(name, outcome->kernel_file);
+      if (!k.ok()) {
+        fs::remove(outcome->kernel_file, ec);
+        Finish(e, v1::FAILED, absl::StrCat("storing the kernel: ", k.status().message()));
+        return;
+      }
+      stats = (*k)->kernel.stats;
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
+      v1::JobProgress* p = e->record.job.mutable_progress();
+      p->set_iteration(stats.iterations);
+      p->set_residual(stats.residual);
+      p->set_kernel_fraction(stats.kernel_fraction);
+      p->set_elapsed_seconds(stats.wall_seconds);
+      p->set_eta_seconds(0);
+      p->set_fraction_done(1);
       e->record.checkpoint_path.clear();
     }
     fs::remove(cp, ec);
@@ -397,12 +425,7 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     return;
   }
   // Interrupted: by a cancel, or by a shutdown that will resume the job on the next start.
-  bool cancelled;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    cancelled = e->cancel_requested;
-  }
-  if (cancelled) {
+  if (e->cancel_requested.load()) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       e->record.checkpoint_path.clear();
@@ -411,18 +434,16 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
     Finish(e, v1::CANCELLED, "cancelled while running");
     return;
   }
-  if (absl::Status s = WriteKernel(*kernel, cp); s.ok()) {
-    std::lock_guard<std::mutex> lock(mu_);
-    e->record.checkpoint_path = cp;
-  } else {
-    LogWarn("job_checkpoint_failed",
-            absl::StrCat("job ", id, ": checkpoint at shutdown: ", s.message()),
-            {{"job", id}, {"reason", s.message()}});
+  if (outcome->checkpointed) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      e->record.checkpoint_path = cp;
+    }
+    LogInfo("job_checkpointed",
+            absl::StrCat("job ", id, " checkpointed at iteration ", outcome->iteration,
+                         "; resumes on restart"),
+            {{"job", id}, {"iteration", outcome->iteration}});
   }
-  LogInfo("job_checkpointed",
-          absl::StrCat("job ", id, " checkpointed at iteration ", kernel->stats.iterations,
-                       "; resumes on restart"),
-          {{"job", id}, {"iteration", kernel->stats.iterations}});
   Finish(e, v1::QUEUED, "");
 }
 

@@ -8,6 +8,9 @@
 // when that checkpoint passes CheckResumable, from scratch otherwise, and fails with a reason
 // after kMaxRestarts such restarts (a job that crashes the server must not loop forever). A
 // clean shutdown (SIGTERM) checkpoints running jobs and puts them back to QUEUED.
+//
+// Where a solve runs is the launcher's business (server/solve_launcher.h): in this process,
+// or as an mpirun command; job states, checkpoints and the store work the same for both.
 #ifndef VIAB_SERVER_SOLVE_MANAGER_H_
 #define VIAB_SERVER_SOLVE_MANAGER_H_
 
@@ -25,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "server/job_store.h"
 #include "server/kernel_store.h"
+#include "server/solve_launcher.h"
 #include "viab/v1/problem.pb.h"
 #include "viab/v1/solve_service.pb.h"
 
@@ -42,7 +46,9 @@ bool IsFinal(v1::JobState s);
 
 class SolveManager {
  public:
-  SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options);
+  // launcher: how jobs run; null: in this process.
+  SolveManager(KernelStore* kernels, JobStore* jobs, SolveOptions options,
+               std::unique_ptr<SolveLauncher> launcher = nullptr);
   ~SolveManager();
 
   // Reads the job database and re-queues unfinished jobs (see the file comment).
@@ -71,7 +77,7 @@ class SolveManager {
   struct Entry {
     JobRecord record;
     std::atomic<bool> stop{false};
-    bool cancel_requested = false;
+    std::atomic<bool> cancel_requested{false};  // set before stop; read by the launcher
     uint64_t version = 0;
   };
 
@@ -86,6 +92,7 @@ class SolveManager {
   KernelStore* const kernels_;
   JobStore* const jobs_;
   const SolveOptions options_;
+  const std::unique_ptr<SolveLauncher> launcher_;
 
   mutable std::mutex mu_;
   mutable std::condition_variable change_cv_;  // any job changed

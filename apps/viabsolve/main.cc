@@ -1,6 +1,7 @@
 // viabsolve: solve a problem spec into a kernel file, and look at kernel files.
 //
 //   viabsolve SPEC.json -o KERNEL.h5 [--resume [CHECKPOINT]] [--threads N] [--quiet]
+//             [--checkpoint FILE] [--checkpoint-every S] [--progress-format bar|lines]
 //   viabsolve info KERNEL.h5 [--json]
 //   viabsolve slice KERNEL.h5 --x AXIS --y AXIS [--at AXIS=VALUE ...] -o SLICE.png
 //   viabsolve value KERNEL.h5 --at AXIS=VALUE ...   (every axis)
@@ -123,8 +124,20 @@ std::string InfoJson(const Kernel& k) {
       s.wall_seconds, s.kernel_nodes, s.kernel_fraction);
 }
 
-int RunSolve(const std::string& spec_path, const std::string& out, const std::string& resume,
-             bool resume_flag, int threads, bool quiet, double checkpoint_every) {
+struct SolveFlags {
+  std::string resume;
+  bool resume_flag = false;
+  int threads = 0;
+  bool quiet = false;
+  double checkpoint_every = 600;
+  std::string checkpoint;  // empty: OUTPUT.checkpoint.h5
+  bool progress_lines = false;
+};
+
+int RunSolve(const std::string& spec_path, const std::string& out, const SolveFlags& flags) {
+  const int threads = flags.threads;
+  const bool quiet = flags.quiet;
+  const std::string cp = flags.checkpoint.empty() ? CheckpointPath(out) : flags.checkpoint;
   absl::StatusOr<std::string> json = ReadFile(spec_path);
   if (!json.ok()) return Fail(json.status());
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(*json);
@@ -142,8 +155,8 @@ int RunSolve(const std::string& spec_path, const std::string& out, const std::st
         "-o ", out, ": directory ", out_path.parent_path().string(), " does not exist")));
   }
   std::optional<Kernel> checkpoint;
-  if (resume_flag) {
-    const std::string from = resume.empty() ? CheckpointPath(out) : resume;
+  if (flags.resume_flag) {
+    const std::string from = flags.resume.empty() ? cp : flags.resume;
     absl::StatusOr<Kernel> k = ReadKernel(from);
     if (!k.ok()) return Fail(k.status());
     checkpoint = *std::move(k);
@@ -153,18 +166,33 @@ int RunSolve(const std::string& spec_path, const std::string& out, const std::st
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  // mpirun answers SIGTERM by killing every rank a second later (odls_base_sigkill_timeout),
+  // too soon to write a large checkpoint, but forwards SIGUSR1 to every rank untouched: so
+  // SIGUSR1 stops a distributed solve with its checkpoint (viabd's mpirun launcher uses it).
+  std::signal(SIGUSR1, OnSignal);
   // In an MPI job only rank 0 reports and writes files.
   const bool root = g_rank == 0;
-  ProgressBar bar(stderr, quiet || !root);
+  const bool lines_out = flags.progress_lines && root && !quiet;
+  ProgressBar bar(stderr, quiet || !root || flags.progress_lines);
+  ProgressLines lines(stdout, problem->grid.size());
   SolveControl control;
   control.stop = &g_stop;
-  control.on_progress = [&bar](const Progress& p) { bar.Update(p); };
-  control.checkpoint_seconds = checkpoint_every;
-  control.on_checkpoint = [&out](const Kernel& k) {
-    absl::Status s = WriteKernel(k, CheckpointPath(out));
-    if (!s.ok())
+  control.on_progress = [&](const Progress& p) {
+    if (lines_out) {
+      lines.Update(p);
+    } else {
+      bar.Update(p);
+    }
+  };
+  control.checkpoint_seconds = flags.checkpoint_every;
+  control.on_checkpoint = [&](const Kernel& k) {
+    absl::Status s = WriteKernel(k, cp);
+    if (!s.ok()) {
       std::fprintf(stderr, "\nviabsolve: warning: checkpoint: %s\n",
                    std::string(s.message()).c_str());
+    } else if (lines_out) {
+      lines.Checkpoint(k.stats.iterations, cp);
+    }
   };
   if (!quiet && root) {
     std::fprintf(stderr, "viabsolve: %s: %lld nodes, %lld x %lld (u, v) candidates%s\n",
@@ -191,20 +219,21 @@ int RunSolve(const std::string& spec_path, const std::string& out, const std::st
   if (!kernel.ok()) return Fail(kernel.status());
   if (!quiet) std::fprintf(stderr, "viabsolve: %s\n", kernel->stats.description.c_str());
   if (!kernel->complete) {
-    const std::string cp = CheckpointPath(out);
     absl::Status s = WriteKernel(*kernel, cp);
     if (!s.ok()) return Fail(s);
+    if (lines_out) lines.Checkpoint(kernel->stats.iterations, cp);
     std::fprintf(stderr,
                  "viabsolve: interrupted at iteration %llu; checkpoint written to %s\n"
-                 "viabsolve: continue with: viabsolve %s -o %s --resume\n",
+                 "viabsolve: continue with: viabsolve %s -o %s --resume%s%s\n",
                  static_cast<unsigned long long>(kernel->stats.iterations), cp.c_str(),
-                 spec_path.c_str(), out.c_str());
+                 spec_path.c_str(), out.c_str(), flags.checkpoint.empty() ? "" : " ",
+                 flags.checkpoint.c_str());
     return 130;
   }
   absl::Status s = WriteKernel(*kernel, out);
   if (!s.ok()) return Fail(s);
   std::error_code ec;
-  std::filesystem::remove(CheckpointPath(out), ec);
+  std::filesystem::remove(cp, ec);
   PrintSummary(*kernel, stdout);
   std::printf("written    %s\n", out.c_str());
   return 0;
@@ -308,21 +337,29 @@ int main(int argc, char** argv) {
   viab::RegisterAircraftModels();
   CLI::App app{"viabsolve: viability kernels of differential games on a grid"};
   app.require_subcommand(0, 1);
-  std::string spec, out, resume;
-  int threads = 0;
-  bool quiet = false;
-  double checkpoint_every = 600;
+  std::string spec, out;
+  viab::SolveFlags flags;
+  std::string progress_format = "bar";
   app.add_option("spec", spec, "problem spec (JSON)");
   app.add_option("-o,--output", out, "kernel file to write (HDF5)");
   CLI::Option* resume_opt =
-      app.add_option("--resume", resume,
-                     "continue from a checkpoint (default OUTPUT.checkpoint.h5)")
+      app.add_option("--resume", flags.resume,
+                     "continue from a checkpoint (default: the --checkpoint file)")
           ->expected(0, 1);
-  app.add_option("--threads", threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
-  app.add_flag("-q,--quiet", quiet, "no progress output");
-  app.add_option("--checkpoint-every", checkpoint_every,
-                 "seconds between checkpoints (0: only on SIGINT/SIGTERM)")
+  app.add_option("--threads", flags.threads, "threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
+  app.add_flag("-q,--quiet", flags.quiet, "no progress output");
+  app.add_option("--checkpoint-every", flags.checkpoint_every,
+                 "seconds between checkpoints (0: only on SIGINT/SIGTERM/SIGUSR1)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--checkpoint", flags.checkpoint,
+                 "checkpoint file (default OUTPUT.checkpoint.h5)");
+  app.add_option("--progress-format", progress_format,
+                 "bar: a bar on a terminal, plain lines otherwise (stderr); lines: one "
+                 "'progress key=value ...' line per report and a 'checkpoint' line per "
+                 "checkpoint, on stdout, for programs")
+      ->check(CLI::IsMember({"bar", "lines"}))
+      ->capture_default_str();
 
   CLI::App* info = app.add_subcommand("info", "print a kernel file's summary");
   std::string info_path;
@@ -368,6 +405,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "viabsolve: error: give SPEC.json and -o KERNEL.h5 (see --help)\n");
     return 2;
   }
-  return viab::RunSolve(spec, out, resume, resume_opt->count() > 0, threads, quiet,
-                        checkpoint_every);
+  flags.resume_flag = resume_opt->count() > 0;
+  flags.progress_lines = progress_format == "lines";
+  return viab::RunSolve(spec, out, flags);
 }

@@ -50,4 +50,27 @@ void ProgressBar::Finish() {
   std::fflush(out_);
 }
 
+void ProgressLines::Update(const Progress& p) {
+  const auto now = std::chrono::steady_clock::now();
+  if (written_ && now - last_ < std::chrono::milliseconds(250)) return;
+  last_ = now;
+  written_ = true;
+  std::fprintf(out_,
+               "progress iteration=%llu max_iterations=%llu residual=%.6g tolerance=%.6g "
+               "kernel_fraction=%.6g kernel_nodes=%lld elapsed_s=%.3f eta_s=%.3f "
+               "fraction_done=%.6g sweeps_per_s=%.4g\n",
+               static_cast<unsigned long long>(p.iteration),
+               static_cast<unsigned long long>(p.max_iterations), p.residual, p.tolerance,
+               p.kernel_fraction,
+               std::llround(p.kernel_fraction * static_cast<double>(grid_nodes_)),
+               p.elapsed_seconds, p.eta_seconds, p.fraction_done, p.sweeps_per_second);
+  std::fflush(out_);
+}
+
+void ProgressLines::Checkpoint(uint64_t iteration, const std::string& path) {
+  std::fprintf(out_, "checkpoint iteration=%llu path=%s\n",
+               static_cast<unsigned long long>(iteration), path.c_str());
+  std::fflush(out_);
+}
+
 }  // namespace viab

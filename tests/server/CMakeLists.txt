@@ -51,3 +51,14 @@ set_tests_properties(server_fault_kill_during_write server_fault_corrupt_kernel
                      server_fault_restart_under_load server_fault_disk_full server_observability
                      PROPERTIES LABELS server TIMEOUT 120)
 set_tests_properties(server_fault_disk_full PROPERTIES SKIP_RETURN_CODE 77)
+
+# viabd --launcher=mpirun: jobs solved by mpirun -n 2 viabsolve (same kernel as one process),
+# cancel / SIGTERM / kill -9 leave no process behind, resume, failures; only where the MPI
+# driver was built and a launcher exists (as tests/cli's viabsolve_mpi).
+if(TARGET viab_solver_mpi AND MPIEXEC_EXECUTABLE)
+  add_test(NAME server_launcher_mpi
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launcher_mpi_test.sh $<TARGET_FILE:viabd>
+                   $<TARGET_FILE:viabctl> $<TARGET_FILE:viabsolve> ${MPIEXEC_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_launcher_mpi PROPERTIES LABELS "server;mpi" TIMEOUT 180)
+endif()
