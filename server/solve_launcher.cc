@@ -481,7 +481,7 @@ absl::StatusOr<LaunchOutcome> MpirunLauncher::Run(LaunchRequest& req) {
   std::string out_buf, err_text, error_line;
   bool sent_stop = false, sent_term = false, sent_kill = false;
   Clock::time_point term_at;
-  bool checkpoint_after_stop = false;
+  bool checkpoint_after_stop = false, saw_checkpoint = false;
   uint64_t last_iteration = 0, checkpoint_iteration = 0;
   auto on_out_line = [&](const std::string& line) {
     Progress p;
@@ -492,10 +492,9 @@ absl::StatusOr<LaunchOutcome> MpirunLauncher::Run(LaunchRequest& req) {
       if (req.on_progress) req.on_progress(p);
     } else if (ParseCheckpointLine(line, &it, &path) && path == req.checkpoint_path) {
       if (req.on_checkpoint) req.on_checkpoint(it);
-      if (sent_stop) {
-        checkpoint_after_stop = true;
-        checkpoint_iteration = it;
-      }
+      saw_checkpoint = true;
+      checkpoint_iteration = it;
+      if (sent_stop) checkpoint_after_stop = true;
     }
   };
   auto read_pipes = [&] {
@@ -576,7 +575,12 @@ absl::StatusOr<LaunchOutcome> MpirunLauncher::Run(LaunchRequest& req) {
                                             ErrorDetail(err_text, error_line)));
   }
   fs::remove(out_path, ec);
-  if (sent_stop) {
+  // The stop may have reached the command before viabd's own signal did (a service manager
+  // signalling every process of the unit): 130 is viabsolve's exit after writing the
+  // checkpoint of an interruption, whose line then came last.
+  const bool interrupted = WIFEXITED(child.status) && WEXITSTATUS(child.status) == 130;
+  if (interrupted && saw_checkpoint) checkpoint_after_stop = true;
+  if (sent_stop || (req.stop != nullptr && req.stop->load())) {
     if (!checkpoint_after_stop && !(req.cancel != nullptr && req.cancel->load())) {
       LogWarn("job_checkpoint_failed",
               absl::StrCat("job ", req.job_id, ": ",

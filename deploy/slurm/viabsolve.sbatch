@@ -6,6 +6,9 @@
 #   sbatch deploy/slurm/viabsolve.sbatch examples/reduced_aircraft_paper.json out/paper.h5
 #   sbatch --nodes=8 --time=02:00:00 deploy/slurm/viabsolve.sbatch SPEC.json OUT.h5
 #
+# To serve solves from an allocation instead (viabd starting `mpirun -n N viabsolve` per job:
+# viabd --launcher=mpirun), see docs/deployment.md, "viabd with mpirun on a cluster allocation".
+#
 # Sizing (docs/performance.md has the measured figures):
 # - Memory per rank ~ (nodes / ranks) x (4 B for V + the f table; 9e7 nodes in one process:
 #   2.3 GB peak) plus, on rank 0 only, 4 B x nodes for the gathered kernel and the file.

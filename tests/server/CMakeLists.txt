@@ -52,6 +52,12 @@ set_tests_properties(server_fault_kill_during_write server_fault_corrupt_kernel
                      PROPERTIES LABELS server TIMEOUT 120)
 set_tests_properties(server_fault_disk_full PROPERTIES SKIP_RETURN_CODE 77)
 
+# The launcher's progress-line parser and flag checks (no MPI needed).
+add_executable(solve_launcher_test solve_launcher_test.cc)
+target_link_libraries(solve_launcher_test PRIVATE viab_server GTest::gtest_main viab_warnings)
+add_test(NAME server_solve_launcher COMMAND solve_launcher_test)
+set_tests_properties(server_solve_launcher PROPERTIES LABELS server TIMEOUT 60)
+
 # viabd --launcher=mpirun: jobs solved by mpirun -n 2 viabsolve (same kernel as one process),
 # cancel / SIGTERM / kill -9 leave no process behind, resume, failures; only where the MPI
 # driver was built and a launcher exists (as tests/cli's viabsolve_mpi).

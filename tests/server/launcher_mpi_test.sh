@@ -48,6 +48,8 @@ progressing() { state_is "$1" RUNNING && [ "$(field "$1" iteration)" -gt 0 ]; }
 # No mpirun or rank of this store's jobs alive (both carry .jobs/ID.spec.json in their argv).
 no_children() { ! pgrep -f "$work/store/.jobs/" >/dev/null; }
 
+phase() { echo "[${SECONDS} s] $*"; }
+
 # Bad flags: a message naming the flag, exit 2, nothing served.
 expect_usage() {  # expect_usage FLAG-IN-MESSAGE ARGS...
   local want=$1 rc=0
@@ -67,6 +69,7 @@ expect_usage "--mpi-ranks: only with --launcher=mpirun" --mpi-ranks 2
 expect_usage "--launcher srun: expected in-process or mpirun" --launcher srun
 check "bad flags: no store created" test ! -e "$work/bad"
 
+phase di
 # The double integrator through mpirun -n 2, against one viabsolve process.
 mkdir "$work/store"
 start
@@ -95,12 +98,13 @@ import sys; a, b = float(sys.argv[1]), float(sys.argv[2])
 sys.exit(0 if (a <= 0) == (b <= 0) and abs(a - b) <= 1e-4 else 1)" "$served" "$local_v"
 done
 
-# A longer solve (the 7-D aircraft at 12x12x6^5: ~3 s setup, ~1000 sweeps): progress flows
+phase cancel
+# A longer solve (the 7-D aircraft at 12x12x5^5: ~1 s setup, ~550 sweeps, ~12 s): progress flows
 # from the command's lines to GetJob; cancel ends it CANCELLED with nothing left behind.
 python3 -c "
 import json, sys
 d = json.load(open(sys.argv[1]))
-[a.update(nodes=n) for a, n in zip(d['axes'], [12, 12, 6, 6, 6, 6, 6])]
+[a.update(nodes=n) for a, n in zip(d['axes'], [12, 12, 5, 5, 5, 5, 5])]
 json.dump(d, open(sys.argv[2], 'w'))" "$src/examples/reduced_aircraft_paper.json" "$work/long.json"
 ctl solve "$work/long.json" --name long >/dev/null
 check "cancel: progress reaches GetJob" wait_for 30 progressing 2
@@ -114,11 +118,11 @@ check "cancel: error says so" test "$(field 2 error)" = "cancelled while running
 check "cancel: checkpoint and spec removed" test ! -e "$work/store/.jobs/2.checkpoint.h5" -a ! -e "$work/store/.jobs/2.spec.json"
 check "cancel: still serving" test "$(ctl health)" = SERVING
 
+phase sigterm
 # SIGTERM of viabd: the command checkpoints (SIGUSR1, forwarded by mpirun to every rank),
 # the job goes back to QUEUED, viabd exits 0, and no process is left.
 ctl solve "$work/long.json" --name long >/dev/null
 check "sigterm: running with progress" wait_for 30 progressing 3
-sleep 1.5  # past --checkpoint-every 1
 kill -TERM "$pid"
 wait "$pid"
 check "sigterm: viabd exits 0" test $? -eq 0
@@ -129,11 +133,15 @@ check "sigterm: checkpoint file" test -s "$work/store/.jobs/3.checkpoint.h5"
 check "sigterm: the checkpoint is an incomplete kernel" \
   sh -c "'$viabsolve' info --json '$work/store/.jobs/3.checkpoint.h5' | grep -q '\"complete\": false'"
 
+phase resume
 # The next viabd (3 ranks now: checkpoints are whole grids) resumes it with --resume.
+checkpointed_at=$(sed -n 's/.*event=job_checkpointed .*job=3 iteration=\([0-9]*\).*/\1/p' "$work/viabd.log")
+echo "sigterm: checkpointed at iteration ${checkpointed_at:-?}"
 start --mpi-ranks 3
-check "resume: running again" wait_for 30 progressing 3
-check "resume: resumed from the checkpoint" grep -q "event=job_resumed .*job=3" "$work/viabd.log"
-check "resume: launched with -n 3 --resume" grep -q "event=job_launched .*job=3 .* -n 3 .*--resume .*3.checkpoint.h5" "$work/viabd.log"
+check "resume: launched with -n 3 --resume" wait_for 10 grep -q "event=job_launched .*job=3 .* -n 3 .*--resume .*3.checkpoint.h5" "$work/viabd.log"
+check "resume: resumed from the checkpoint" grep -q "event=job_resumed .*job=3 .*iteration=${checkpointed_at:-x}$" "$work/viabd.log"
+past_checkpoint() { state_is 3 RUNNING && [ "$(field 3 iteration)" -gt "${checkpointed_at:-0}" ]; }
+check "resume: progress goes on past the checkpoint's iteration" wait_for 30 past_checkpoint
 # A command that fails: more ranks than layers along axis 0 passes the server's checks (it
 # knows no ranks) and is refused by viabsolve; the job is FAILED with its stderr.
 python3 -c "
@@ -152,6 +160,7 @@ check "failure: the error is a few hundred bytes" test "$(wc -c <"$work/thin.err
 no_kernel() { ! ctl info "$1" >/dev/null 2>&1; }
 check "failure: no kernel" no_kernel thin
 
+phase kill -9
 # kill -9 of viabd: its orphaned mpirun aborts the job at the next progress line it cannot
 # write (SIGPIPE), so no rank outlives the server for more than a few seconds.
 ctl solve "$work/long.json" --name long >/dev/null
@@ -159,7 +168,10 @@ check "kill -9: running with progress" wait_for 30 progressing 5
 kill -9 "$pid"
 { wait "$pid"; } 2>/dev/null
 pid=
+t0=$SECONDS
 check "kill -9: the orphaned mpirun and ranks end" wait_for 10 no_children
+echo "kill -9: no process left after $((SECONDS - t0)) s"
 pgrep -af "$work/store/.jobs/" >&2
 
+phase done
 checks_summary server_launcher_mpi || { echo "--- viabd.log" >&2; cat "$work/viabd.log" >&2; exit 1; }
