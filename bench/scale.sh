@@ -8,7 +8,7 @@
 # (stdout and OUT/scale.md), a TSV and each run's residual history (OUT/<grid>.residuals).
 #
 # Usage: bench/scale.sh [--viabsolve BIN] [--out DIR] [--threads N] [--grids "S M ..."]
-#                       [--cap SECONDS] [--np N] [--tiny]
+#                       [--cap SECONDS] [--np N] [--tiny] [--converge]
 #   --grids   which of the fast-scheme grids below to run (default: all); the reference
 #             always runs on the smallest (1e5, or tiny), for the speed-up in the same run
 #   --cap     max_wall_time_s of every grid, setup included (default 90; the paper's: 3x)
@@ -16,6 +16,8 @@
 #   their rows measure the speed and memory, not the converged kernel.
 #   --np      run the fast scheme under `mpirun -np N` (MPI build)
 #   --tiny    one ~2e4-node grid and a short reference run (CI's bench-smoke, < 60 s)
+#   --converge  no wall or sweep caps on the fast scheme: every grid runs to the spec's
+#             tolerance (1e-6); `--grids paper --converge` is the paper-scale measurement
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${VIABSOLVE:-$here/build/apps/viabsolve/viabsolve}
@@ -24,6 +26,7 @@ threads=0
 cap=90
 np=0
 tiny=0
+converge=0
 grids=""
 while (($#)); do
   case $1 in
@@ -34,6 +37,7 @@ while (($#)); do
     --cap) cap=$2; shift 2 ;;
     --np) np=$2; shift 2 ;;
     --tiny) tiny=1; shift ;;
+    --converge) converge=1; shift ;;
     *) echo "scale.sh: unknown option $1 (see the header)" >&2; exit 2 ;;
   esac
 done
@@ -87,13 +91,15 @@ PY
 run() {
   local name=$1 scheme=$2
   spec "$name" "$scheme" "$3" "$4"
-  local launcher=()
+  local launcher=() quiet=(-q)
+  # A converging run takes long: its plain progress lines go to the log, to follow.
+  ((converge)) && quiet=()
   if [ "$scheme" = FAST ] && ((np > 1)); then
     launcher=(mpirun --allow-run-as-root --oversubscribe -np "$np")
   fi
   echo "scale.sh: $name ($scheme, ${shape[$name]}) ..." >&2
   /usr/bin/time -v -o "$out/$name.$scheme.time" "${launcher[@]}" "$bin" \
-    "$out/$name.$scheme.json" -o "$out/$name.$scheme.h5" -q --checkpoint-every 0 \
+    "$out/$name.$scheme.json" -o "$out/$name.$scheme.h5" "${quiet[@]}" --checkpoint-every 0 \
     >"$out/$name.$scheme.log" 2>&1 || { cat "$out/$name.$scheme.log" >&2; return 1; }
   local rss_kb
   rss_kb=$(awk -F: '/Maximum resident set size/ {gsub(/ /, "", $2); print $2}' "$out/$name.$scheme.time")
@@ -126,7 +132,11 @@ declare -A sweep_cap=([3e7]=40 [paper]=25)
 for g in "${order[@]}"; do
   c=$cap
   [ "$g" = paper ] && c=$((cap * 3))
-  run "$g" FAST "$c" "${sweep_cap[$g]:-0}"
+  if ((converge)); then
+    run "$g" FAST 0 0
+  else
+    run "$g" FAST "$c" "${sweep_cap[$g]:-0}"
+  fi
 done
 
 # The table, with the speed-up over the reference scheme on the smallest grid.

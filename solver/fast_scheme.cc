@@ -77,6 +77,8 @@ class FastScheme : public Scheme {
   };
 
   void Layout();
+  // Chooses the (u, v) points FillRow evaluates the model at (see EvaluationPoint).
+  void PlanEvaluations();
   void FillRow(int64_t reduced_line, float* row, Scratch& s) const;
   const float* Row(int64_t reduced_line, Scratch& s) const;
   void LineCoordinates(int64_t line, std::vector<int>& idx) const;
@@ -105,6 +107,15 @@ class FastScheme : public Scheme {
   int64_t lines_ = 0, reduced_lines_ = 0, lines_per_row_ = 1;
   int tabulated_outer_ = 0;  // internal axes [0, tabulated_outer_) index the table rows
   SeparationPlan plan_;
+  // One model evaluation per point fills every column whose term's (U_i, W_i) combination
+  // the point's candidate indices select. A column needs one point that agrees with it on
+  // U_i and W_i only, so points are packed greedily: the aircraft's 45 columns need 16
+  // evaluations per node instead of 29 (one per distinct term signature and combination).
+  struct EvaluationPoint {
+    std::vector<double> u, v;
+    std::vector<std::pair<int, int64_t>> writes;  // (state component, column)
+  };
+  std::vector<EvaluationPoint> points_;
   // A table row: the stable step, then each column of f_i / h_i, line_len_ floats each (no
   // padding: the vector loads run into the next column, harmlessly, see ProcessLine).
   int64_t row_floats_ = 0;
@@ -129,7 +140,17 @@ class FastScheme : public Scheme {
   mutable std::vector<Scratch> scratch_;
   double min_delta_ = 0, max_delta_ = 0;
   uint64_t horizon_steps_ = 0;
-  bool forward_ = true;
+  // Sweep orders: the outer axes inside a slab each run forwards or backwards, a pattern
+  // of bits per sweep (SweepPattern). Gauss-Seidel carries information along the sweep
+  // direction within one sweep, and the dynamics carry it along every axis both ways, so
+  // the orders cycle through every pattern (each followed by its mirror image).
+  uint64_t sweeps_done_ = 0;
+  uint64_t SweepPattern(uint64_t sweep) const {
+    const int axes = std::max(n_ - 2, 0);
+    const uint64_t all = axes >= 63 ? ~uint64_t{0} : (uint64_t{1} << axes) - 1;
+    const uint64_t g = (sweep / 2) & all;
+    return sweep % 2 == 0 ? g : ~g & all;
+  }
   std::string description_;
 };
 
@@ -210,6 +231,92 @@ int64_t FastScheme::SpecOffset(int64_t line) const {
   return off;
 }
 
+void FastScheme::PlanEvaluations() {
+  // Candidate indices per component of a combination over `components` (the mixed radix
+  // of CandidateSet::SubCombination, last component fastest).
+  auto decode = [](const CandidateSet& set, const std::vector<int>& components, int64_t combo,
+                   std::vector<int>& index) {
+    for (int k = static_cast<int>(components.size()) - 1; k >= 0; --k) {
+      const int64_t m = static_cast<int64_t>(set.values(components[k]).size());
+      index[components[k]] = static_cast<int>(combo % m);
+      combo /= m;
+    }
+  };
+  auto encode = [](const CandidateSet& set, const std::vector<int>& components,
+                   const std::vector<int>& index) {
+    int64_t combo = 0;
+    for (int c : components) {
+      combo = combo * static_cast<int64_t>(set.values(c).size()) + index[c];
+    }
+    return combo;
+  };
+  // Distinct signatures, the largest first (they constrain a point the most).
+  std::vector<int> sigs;
+  for (size_t t = 0; t < plan_.terms.size(); ++t) {
+    bool seen = false;
+    for (int e : sigs) {
+      seen |= plan_.terms[e].controls == plan_.terms[t].controls &&
+              plan_.terms[e].disturbances == plan_.terms[t].disturbances;
+    }
+    if (!seen) sigs.push_back(static_cast<int>(t));
+  }
+  std::stable_sort(sigs.begin(), sigs.end(), [&](int a, int b) {
+    return plan_.terms[a].columns() > plan_.terms[b].columns();
+  });
+  std::vector<std::vector<bool>> covered;
+  int64_t left = 0;
+  for (int t : sigs) {
+    covered.emplace_back(plan_.terms[t].columns(), false);
+    left += plan_.terms[t].columns();
+  }
+  const int nu = p_.controls.components(), nv = p_.disturbances.components();
+  std::vector<int> ui(nu), vi(nv), cu(nu), cv(nv);
+  points_.clear();
+  while (left > 0) {
+    std::vector<int> fixed_u(nu, -1), fixed_v(nv, -1);
+    for (size_t k = 0; k < sigs.size(); ++k) {
+      const TermLayout& term = plan_.terms[sigs[k]];
+      for (int64_t col = 0; col < term.columns(); ++col) {
+        if (covered[k][col]) continue;
+        decode(p_.controls, term.controls, col / term.disturbance_combos, cu);
+        decode(p_.disturbances, term.disturbances, col % term.disturbance_combos, cv);
+        bool fits = true;
+        for (int c : term.controls) fits &= fixed_u[c] < 0 || fixed_u[c] == cu[c];
+        for (int c : term.disturbances) fits &= fixed_v[c] < 0 || fixed_v[c] == cv[c];
+        if (!fits) continue;
+        for (int c : term.controls) fixed_u[c] = cu[c];
+        for (int c : term.disturbances) fixed_v[c] = cv[c];
+        break;
+      }
+    }
+    EvaluationPoint point;
+    point.u.resize(nu);
+    point.v.resize(nv);
+    for (int j = 0; j < nu; ++j) {
+      ui[j] = std::max(fixed_u[j], 0);
+      point.u[j] = p_.controls.values(j)[ui[j]];
+    }
+    for (int j = 0; j < nv; ++j) {
+      vi[j] = std::max(fixed_v[j], 0);
+      point.v[j] = p_.disturbances.values(j)[vi[j]];
+    }
+    for (size_t k = 0; k < sigs.size(); ++k) {
+      const TermLayout& term = plan_.terms[sigs[k]];
+      const int64_t col = encode(p_.controls, term.controls, ui) * term.disturbance_combos +
+                          encode(p_.disturbances, term.disturbances, vi);
+      if (covered[k][col]) continue;
+      covered[k][col] = true;
+      --left;
+      for (const TermLayout& other : plan_.terms) {
+        if (other.controls == term.controls && other.disturbances == term.disturbances) {
+          point.writes.emplace_back(other.state, 1 + other.first_column + col);
+        }
+      }
+    }
+    points_.push_back(std::move(point));
+  }
+}
+
 void FastScheme::FillRow(int64_t reduced_line, float* row, Scratch& s) const {
   const Grid& grid = p_.grid;
   // Any line of this reduced line will do: the ignored axes do not change f.
@@ -220,32 +327,10 @@ void FastScheme::FillRow(int64_t reduced_line, float* row, Scratch& s) const {
   const int line_axis = perm_[n_ - 1];
   for (int j = 0; j < line_len_; ++j) {
     s.x[line_axis] = grid.coordinate(line_axis, j);
-    // Evaluate each distinct (U_i, W_i) signature once per combination.
-    for (size_t t = 0; t < plan_.terms.size(); ++t) {
-      const TermLayout& term = plan_.terms[t];
-      bool done = false;
-      for (size_t e = 0; e < t; ++e) {
-        if (plan_.terms[e].controls == term.controls &&
-            plan_.terms[e].disturbances == term.disturbances) {
-          done = true;
-          break;
-        }
-      }
-      if (done) continue;
-      for (int64_t a = 0; a < term.control_combos; ++a) {
-        p_.controls.SubCombination(a, term.controls, absl::MakeSpan(s.u));
-        for (int64_t b = 0; b < term.disturbance_combos; ++b) {
-          p_.disturbances.SubCombination(b, term.disturbances, absl::MakeSpan(s.v));
-          p_.model->Evaluate(s.x, s.u, s.v, absl::MakeSpan(s.f));
-          for (const TermLayout& other : plan_.terms) {
-            if (other.controls != term.controls || other.disturbances != term.disturbances) {
-              continue;
-            }
-            const int64_t col = 1 + other.first_column + a * other.disturbance_combos + b;
-            row[col * line_len_ + j] =
-                static_cast<float>(s.f[other.state] / grid.spacing(other.state));
-          }
-        }
+    for (const EvaluationPoint& point : points_) {
+      p_.model->Evaluate(s.x, point.u, point.v, absl::MakeSpan(s.f));
+      for (const auto& [state, col] : point.writes) {
+        row[col * line_len_ + j] = static_cast<float>(s.f[state] / grid.spacing(state));
       }
     }
     // The node's stable step: max over (u, v) of sum_i |f_i| / h_i, group by group.
@@ -283,6 +368,7 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   Layout();
   const Grid& grid = p_.grid;
   plan_ = PlanSeparation(p_.model->structure(), p_.controls, p_.disturbances);
+  PlanEvaluations();
   term_axis_.clear();
   for (const TermLayout& t : plan_.terms) term_axis_.push_back(inv_perm_[t.state]);
   row_floats_ = (1 + plan_.columns) * line_len_;
@@ -403,7 +489,8 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
                    " reduced lines x ", plan_.columns, " columns = ", (table_bytes >> 20), " MiB",
                    tabulated_ ? "" : " (over budget: recomputed per line)", "; min-max split into ",
                    plan_.groups.size(), " groups, ", plan_.split_term_evaluations,
-                   " term evaluations per node instead of ", plan_.dense_term_evaluations);
+                   " term evaluations per node instead of ", plan_.dense_term_evaluations,
+                   "; tabulated with ", points_.size(), " model evaluations per node");
   return absl::OkStatus();
 }
 
@@ -563,7 +650,15 @@ SweepStats FastScheme::Sweep() {
   const bool jacobi = p_.settings.horizon > 0;
   const float* src = v_.data() + kLanes;
   float* dst = (jacobi ? next_.data() : v_.data()) + kLanes;
-  const bool forward = forward_;
+  // This sweep's direction along each outer axis inside a slab (see order_ below).
+  std::vector<int> dir(n_, 1);
+  const uint64_t pattern = SweepPattern(sweeps_done_);
+  for (int a = 1; a < n_ - 1; ++a) dir[a] = (pattern >> (a - 1)) & 1 ? -1 : 1;
+  const bool forward = dir[n_ > 2 ? 1 : 0] > 0;
+  int64_t first_in_slab = 0;
+  for (int a = 1; a < n_ - 1; ++a) {
+    if (dir[a] < 0) first_in_slab += (nodes_[a] - 1) * line_stride_[a];
+  }
   SweepStats total;
 #pragma omp parallel num_threads(threads_)
   {
@@ -574,7 +669,7 @@ SweepStats FastScheme::Sweep() {
 #pragma omp for schedule(dynamic, 1)
       for (int64_t q = 0; q < count; ++q) {
         const int64_t slab = phase[forward ? q : count - 1 - q];
-        int64_t line = slab * lines_per_slab_ + (forward ? 0 : lines_per_slab_ - 1);
+        int64_t line = slab * lines_per_slab_ + first_in_slab;
         int* idx = s.index.data();
         for (int a = 0; a < n_ - 1; ++a) {
           idx[a] = static_cast<int>((line / line_stride_[a]) % nodes_[a]);
@@ -585,13 +680,14 @@ SweepStats FastScheme::Sweep() {
           } else if (jacobi) {
             std::memcpy(dst + line * line_len_, src + line * line_len_, sizeof(float) * line_len_);
           }
-          // Step the odometer over the outer axes (the slab axis never carries).
-          if (forward) {
-            ++line;
-            for (int a = n_ - 2; a > 0 && ++idx[a] == nodes_[a]; --a) idx[a] = 0;
-          } else {
-            --line;
-            for (int a = n_ - 2; a > 0 && --idx[a] < 0; --a) idx[a] = nodes_[a] - 1;
+          // Step the odometer over the outer axes, each in its direction (the slab axis
+          // never carries).
+          for (int a = n_ - 2; a > 0; --a) {
+            idx[a] += dir[a];
+            line += dir[a] * line_stride_[a];
+            if (idx[a] >= 0 && idx[a] < nodes_[a]) break;
+            idx[a] -= dir[a] * nodes_[a];
+            line -= dir[a] * nodes_[a] * line_stride_[a];
           }
         }
       }
@@ -604,7 +700,7 @@ SweepStats FastScheme::Sweep() {
     }
   }
   if (jacobi) v_.swap(next_);
-  forward_ = !forward_;
+  ++sweeps_done_;
   return total;
 }
 

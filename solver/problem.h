@@ -26,8 +26,13 @@ const char* TimeStepName(TimeStepKind t);
 
 // The pseudo-time over which the paper measures its tolerance (its delta, 0.01 s).
 constexpr double kToleranceReferenceStep = 0.01;
-// Fraction of the largest stable step that the CFL rules take.
+// Fraction of the largest stable step that GLOBAL_CFL and finite horizons take.
 constexpr double kCflNumber = 0.9;
+// LOCAL_CFL's fraction: its delta does not change the fixed point, only how many sweeps
+// reach it, so it goes as close to the bound (still a convex combination) as float
+// rounding of delta allows. Measured on the paper's box at 12x12x6^5: 844 sweeps to
+// converge against 956 at 0.9 (docs/performance.md).
+constexpr double kLocalCflNumber = 0.999;
 
 struct SolverSettings {
   SchemeKind scheme = SchemeKind::kFast;

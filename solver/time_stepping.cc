@@ -9,8 +9,8 @@ namespace viab {
 absl::StatusOr<UniformStep> ChooseUniformStep(const SolverSettings& settings,
                                               double min_stable_step) {
   UniformStep step;
-  // The CFL bound itself is min_stable_step / kCflNumber; FIXED may go up to it.
-  const double bound = min_stable_step / kCflNumber;
+  // The CFL bound itself; FIXED may go up to it.
+  const double bound = min_stable_step / kLocalCflNumber;
   if (settings.time_step == TimeStepKind::kFixed) {
     if (settings.fixed_delta > bound * (1 + 1e-12)) {
       return absl::InvalidArgumentError(
@@ -20,7 +20,7 @@ absl::StatusOr<UniformStep> ChooseUniformStep(const SolverSettings& settings,
     }
     step.delta = settings.fixed_delta;
   } else {
-    step.delta = min_stable_step;
+    step.delta = kCflNumber * bound;
   }
   if (settings.horizon > 0) {
     step.steps = static_cast<uint64_t>(std::ceil(settings.horizon / step.delta - 1e-9));

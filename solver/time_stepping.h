@@ -16,9 +16,10 @@ namespace viab {
 // Largest step taken anywhere: bounds a node where f vanishes for every (u, v).
 constexpr double kMaxStep = 1e3;
 
-// kCflNumber / max_rate, where max_rate = max_{u,v} sum_i |f_i| / h_i at the node.
+// LOCAL_CFL's step at a node: kLocalCflNumber / max_rate, where max_rate =
+// max_{u,v} sum_i |f_i| / h_i at the node.
 inline double LocalStableStep(double max_rate) {
-  return max_rate * kMaxStep > kCflNumber ? kCflNumber / max_rate : kMaxStep;
+  return max_rate * kMaxStep > kLocalCflNumber ? kLocalCflNumber / max_rate : kMaxStep;
 }
 
 struct UniformStep {
@@ -26,8 +27,8 @@ struct UniformStep {
   uint64_t steps = 0;  // finite horizon only: steps * delta == horizon
 };
 
-// The step for GLOBAL_CFL / FIXED / a finite horizon, given the smallest local stable
-// step over the grid; FIXED above the stable step is refused, naming the bound.
+// The step for GLOBAL_CFL (kCflNumber of the bound) / FIXED / a finite horizon, given the
+// smallest LocalStableStep over the grid; FIXED above the bound is refused, naming it.
 absl::StatusOr<UniformStep> ChooseUniformStep(const SolverSettings& settings,
                                               double min_stable_step);
 

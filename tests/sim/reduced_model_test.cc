@@ -6,6 +6,7 @@
 #include "gtest/gtest.h"
 #include "sim/aircraft/trim.h"
 #include "solver/problem.h"
+#include "solver/solver.h"
 
 namespace viab {
 namespace {
@@ -117,6 +118,46 @@ TEST(ReducedModelTest, ShippedSpecsBuild) {
     ASSERT_TRUE(problem.ok()) << path << ": " << problem.status();
     EXPECT_EQ(problem->grid.dims(), 7);
   }
+}
+
+// The fast scheme tabulates f at fewer (u, v) points than there are columns (each model
+// evaluation fills every column it matches): on the paper's game at a coarse grid both
+// schemes must compute the same iterate over a finite horizon (the same Jacobi steps).
+TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
+  RegisterAircraftModels();
+  std::FILE* f = std::fopen(VIAB_EXAMPLES_DIR "/reduced_aircraft_paper.json", "r");
+  ASSERT_NE(f, nullptr);
+  std::string json;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) json.append(buf, n);
+  std::fclose(f);
+  auto spec = ParseSpecJson(json);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
+  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
+  spec->mutable_solver()->set_time_step(v1::GLOBAL_CFL);
+  spec->mutable_solver()->set_horizon_s(1.0);
+  std::vector<Kernel> kernels;
+  for (v1::Scheme scheme : {v1::REFERENCE, v1::FAST}) {
+    spec->mutable_solver()->set_scheme(scheme);
+    auto problem = BuildProblem(*spec);
+    ASSERT_TRUE(problem.ok()) << problem.status();
+    auto kernel = Solve(*problem);
+    ASSERT_TRUE(kernel.ok()) << kernel.status();
+    kernels.push_back(*std::move(kernel));
+  }
+  ASSERT_EQ(kernels[0].stats.iterations, kernels[1].stats.iterations);
+  double max_diff = 0;
+  int64_t sign = 0, inside = 0;
+  for (size_t n = 0; n < kernels[0].values.size(); ++n) {
+    const double a = kernels[0].values[n], b = kernels[1].values[n];
+    max_diff = std::max(max_diff, std::abs(a - b));
+    sign += (a <= 0) != (b <= 0);
+    inside += a <= 0;
+  }
+  EXPECT_GT(inside, 0);
+  EXPECT_EQ(sign, 0);
+  EXPECT_LT(max_diff, 1e-5);
 }
 
 }  // namespace

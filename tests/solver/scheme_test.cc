@@ -3,7 +3,9 @@
 #include "solver/scheme.h"
 
 #include <cmath>
+#include <iostream>
 
+#include "absl/strings/substitute.h"
 #include "gtest/gtest.h"
 #include "solver/sets.h"
 #include "solver/solver.h"
@@ -77,6 +79,38 @@ TEST(DoubleIntegratorTest, ReferenceAndFastGiveTheSameKernel) {
     EXPECT_LE(sign, ref.values.size() / 200) << step;
     EXPECT_LT(max_diff, 2e-2) << step;
   }
+}
+
+// Converged on a 4-D chain, where the fast scheme's sweep orders (each outer axis inside a
+// slab forwards or backwards, cycling) and its near-CFL local step both act: the fast and
+// the reference scheme reach the same kernel.
+TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
+  const std::string json = R"({"model": "linear_chain", "parameters": {"states": 4, "damping": 1},
+      "axes": [{"lower": -1, "upper": 1, "nodes": 6}, {"lower": -1, "upper": 1, "nodes": 6},
+               {"lower": -1, "upper": 1, "nodes": 6}, {"lower": -1, "upper": 1, "nodes": 7}],
+      "controls": [{"lower": -1, "upper": 1, "count": 3}, {"values": [-0.3, 0.3]},
+                   {"values": [-0.3, 0.3]}],
+      "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [-0.5, 0.5]},
+                       {"values": [0.05]}],
+      "solver": {"scheme": "$0", "tolerance": 1e-7}})";
+  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE")));
+  Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST")));
+  ASSERT_EQ(ref.stats.stop_reason, "converged");
+  ASSERT_EQ(fast.stats.stop_reason, "converged");
+  int64_t sign = 0, inside = 0;
+  double max_diff = 0;
+  for (size_t n = 0; n < ref.values.size(); ++n) {
+    sign += (ref.values[n] <= 0) != (fast.values[n] <= 0);
+    inside += ref.values[n] <= 0;
+    max_diff = std::max(max_diff, std::abs(double(ref.values[n]) - fast.values[n]));
+  }
+  EXPECT_GT(inside, 0);
+  EXPECT_LT(inside, static_cast<int64_t>(ref.values.size()));
+  EXPECT_EQ(sign, 0);
+  EXPECT_LT(max_diff, 1e-3);
+  std::cerr << "reference " << ref.stats.iterations << " sweeps, fast " << fast.stats.iterations
+            << ", kernel " << inside << " of " << ref.values.size() << ", max |dV| " << max_diff
+            << "\n";
 }
 
 // Run to the same finite horizon (a fixed number of Jacobi steps of the same delta), the
