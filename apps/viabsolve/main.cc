@@ -5,6 +5,7 @@
 //   viabsolve info KERNEL.h5 [--json]
 //   viabsolve slice KERNEL.h5 --x AXIS --y AXIS [--at AXIS=VALUE ...] -o SLICE.png
 //   viabsolve value KERNEL.h5 --at AXIS=VALUE ...   (every axis)
+//   viabsolve history KERNEL.h5 -o HISTORY.png   (residual and kernel per sweep)
 //   viabsolve models
 //   mpirun -np N viabsolve SPEC.json -o KERNEL.h5   (built with MPI: solver/mpi)
 #include <algorithm>
@@ -288,6 +289,46 @@ int RunSlice(const std::string& path, const std::string& x_axis, const std::stri
   return 0;
 }
 
+// How the solve went, sweep by sweep: whether the residual still falls geometrically and
+// whether the kernel has settled (the first-order scheme leaks: docs/solver.md, "When to
+// stop") are read off this picture rather than off the last numbers.
+int RunHistory(const std::string& path, const std::string& out) {
+  absl::StatusOr<Kernel> k = ReadKernel(path);
+  if (!k.ok()) return Fail(k.status());
+  const std::vector<double>& residual = k->stats.residual_history;
+  const std::vector<int64_t>& kernel = k->stats.kernel_history;
+  if (residual.empty()) {
+    return Fail(absl::FailedPreconditionError(
+        absl::StrCat(path, ": no sweep history (a kernel written before any sweep)")));
+  }
+  plot::Panel r{
+      "residual: max |V_l+1 - V_l| per 0.01 s of pseudo-time", "sweep", "log10 residual", {}, {}};
+  if (k->stats.tolerance > 0) r.reference_lines.push_back(std::log10(k->stats.tolerance));
+  plot::Series rs;
+  rs.color = {0.1, 0.3, 0.8};
+  for (size_t i = 0; i < residual.size(); ++i) {
+    if (residual[i] <= 0) continue;  // a sweep that changed nothing (log undefined)
+    rs.x.push_back(static_cast<double>(i + 1));
+    rs.y.push_back(std::log10(residual[i]));
+  }
+  r.series.push_back(rs);
+  plot::Panel kp{"kernel: nodes with V <= 0", "sweep", "% of the grid", {}, {0}};
+  plot::Series ks;
+  ks.color = {0.8, 0.2, 0.1};
+  const double nodes = static_cast<double>(k->grid.size());
+  for (size_t i = 0; i < kernel.size(); ++i) {
+    ks.x.push_back(static_cast<double>(i + 1));
+    ks.y.push_back(100.0 * static_cast<double>(kernel[i]) / nodes);
+  }
+  kp.series.push_back(ks);
+  r.title = absl::StrCat(k->model, ", ", k->grid.size(), " nodes: ", r.title, " (grey: tolerance)");
+  absl::Status s = plot::WritePanelsPng({r, kp}, out);
+  if (!s.ok()) return Fail(s);
+  std::printf("written %s (%zu sweeps, stopped: %s)\n", out.c_str(), residual.size(),
+              k->stats.stop_reason.c_str());
+  return 0;
+}
+
 // V at one state; every axis must be given, so a typo cannot silently pick a default.
 int RunValue(const std::string& path, const std::vector<std::string>& at) {
   absl::StatusOr<Kernel> k = ReadKernel(path);
@@ -382,6 +423,12 @@ int main(int argc, char** argv) {
   value->add_option("kernel", value_path, "kernel file")->required();
   value->add_option("--at", value_at, "AXIS=VALUE, one per axis, in the axis' unit")->required();
 
+  CLI::App* history = app.add_subcommand(
+      "history", "draw a kernel file's residual and kernel size per sweep (PNG)");
+  std::string history_path, history_out;
+  history->add_option("kernel", history_path, "kernel file")->required();
+  history->add_option("-o,--output", history_out, "PNG file")->required();
+
   CLI::App* models = app.add_subcommand("models", "list the registered models");
 
   CLI11_PARSE(app, argc, argv);
@@ -401,6 +448,7 @@ int main(int argc, char** argv) {
   if (slice->parsed()) return viab::RunSlice(slice_path, x_axis, y_axis, at, slice_out);
   if (value->parsed()) return viab::RunValue(value_path, value_at);
   if (models->parsed()) return viab::RunModels();
+  if (history->parsed()) return viab::RunHistory(history_path, history_out);
   if (spec.empty() || out.empty()) {
     std::fprintf(stderr, "viabsolve: error: give SPEC.json and -o KERNEL.h5 (see --help)\n");
     return 2;

@@ -19,6 +19,9 @@ check "info --json" contains "$tmp/info.json" '"stop_reason": "converged"'
 check "h5py opens the kernel" /usr/bin/python3 "$src/tests/cli/check_kernel_h5py.py" "$tmp/di.h5" 0.5
 "$bin" slice "$tmp/di.h5" --x x --y y -o "$tmp/di.png" >/dev/null
 check "slice writes a PNG" test "$(head -c 4 "$tmp/di.png" | tail -c 3)" = "PNG"
+"$bin" history "$tmp/di.h5" -o "$tmp/hist.png" >"$tmp/hist.out"
+check "history writes a PNG" test "$(head -c 4 "$tmp/hist.png" | tail -c 3)" = "PNG"
+check "history names the sweeps" contains "$tmp/hist.out" "sweeps, stopped: converged"
 
 # Bad input: clear errors, non-zero exit, nothing written.
 echo '{"model": "double_integrator", "axes": [], "bogus": 1}' >"$tmp/bad.json"
