@@ -73,15 +73,21 @@ check "resume: same kernel" /usr/bin/python3 "$src/tests/cli/compare_kernels.py"
   "$tmp/di.1.h5" "$tmp/di.resumed.h5" 1e-4
 
 # SIGTERM to mpirun: every rank stops at the same sweep, rank 0 writes a whole-grid
-# checkpoint, and one process resumes from it. (The 7-D aircraft at 12x12x6^5: ~5 s setup,
-# ~1000 sweeps, long enough to interrupt.)
+# checkpoint, and one process resumes from it. (The 7-D aircraft at 12x12x6^5: ~1 s setup,
+# ~830 sweeps, long enough to interrupt.)
 variant "$src/examples/reduced_aircraft_paper.json" "$tmp/long.json" \
   "[a.update(nodes=n) for a, n in zip(d['axes'], [12, 12, 6, 6, 6, 6, 6])]"
 # mpirun itself in the background (not through the function: $! would be a subshell).
 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/long.json" -o "$tmp/long.h5" \
   --threads 1 >"$tmp/long.out" 2>&1 &
 mpirun_pid=$!
-sleep 12
+# Interrupt once sweeps run (setup done, the handlers installed), not after a fixed time: the
+# solve's length depends on the machine and on how fast the scheme converges.
+for _ in $(seq 1 600); do
+  grep -q "viabsolve: it " "$tmp/long.out" 2>/dev/null && break
+  sleep 0.1
+done
+sleep 0.5
 kill -TERM $mpirun_pid
 wait $mpirun_pid
 check "SIGTERM: the job fails (interrupted)" test $? -ne 0

@@ -77,11 +77,16 @@ cp "$src/examples/double_integrator.json" "$work/di.json"
 ctl solve "$work/di.json" --name di --wait >"$work/di.out" 2>&1
 check "di: solve --wait SUCCEEDED" contains "$work/di.out" "SUCCEEDED"
 check "di: launched with mpirun -n 2" grep -Eq "event=job_launched .*command=\".*mpi(run|exec).* -n 2 .*viabsolve .*/store/.jobs/1.spec.json -o .*/store/.jobs/1.result.h5 --checkpoint .*/store/.jobs/1.checkpoint.h5 --checkpoint-every 1 --progress-format lines\"" "$work/viabd.log"
-check "di: the distributed scheme ran (MPI sweeps: 6533, one process: 6530)" \
-  test "$(field 1 iteration)" = 6533
 check "di: nothing left in .jobs" test -z "$(ls "$work/store/.jobs" | grep -v -e '^jobs.db' -e '^lock$')"
 ctl download di -o "$work/di.served.h5" >/dev/null
 check "di: download" test -s "$work/di.served.h5"
+# The distributed driver ran: it says so in the kernel's stats (a sweep count would tie the
+# test to the scheme's convergence speed).
+check "di: the distributed scheme ran (2 ranks, cut along x)" /usr/bin/python3 -c '
+import sys, h5py
+d = h5py.File(sys.argv[1], "r")["stats"].attrs["description"]
+d = d.decode() if isinstance(d, bytes) else d
+sys.exit(0 if "MPI: 2 ranks, axis x cut" in d else 1)' "$work/di.served.h5"
 "$viabsolve" "$work/di.json" -o "$work/di.ref.h5" --threads 1 -q >/dev/null 2>&1
 check "di: one process exits 0" test $? -eq 0
 # Every node: the sign of V agrees and max |dV| <= 1e-4 (both stop at the tolerance, a few
