@@ -16,6 +16,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -355,6 +356,17 @@ absl::StatusOr<std::string> FindViabsolve() {
                                           ", in its build tree or on PATH"));
 }
 
+// The floating-point keys of a progress line and the Progress fields they set.
+constexpr std::pair<absl::string_view, double Progress::*> kDoubleFields[] = {
+    {"residual", &Progress::residual},
+    {"tolerance", &Progress::tolerance},
+    {"kernel_fraction", &Progress::kernel_fraction},
+    {"elapsed_s", &Progress::elapsed_seconds},
+    {"eta_s", &Progress::eta_seconds},
+    {"fraction_done", &Progress::fraction_done},
+    {"sweeps_per_s", &Progress::sweeps_per_second},
+};
+
 bool ParseProgressLine(const std::string& line, Progress* p) {
   const size_t at = line.find("progress iteration=");
   if (at == std::string::npos) return false;
@@ -372,22 +384,10 @@ bool ParseProgressLine(const std::string& line, Progress* p) {
       have_iteration = true;
     } else if (key == "max_iterations" && absl::SimpleAtoi(value, &u)) {
       out.max_iterations = u;
-    } else if (!absl::SimpleAtod(value, &d)) {
-      continue;
-    } else if (key == "residual") {
-      out.residual = d;
-    } else if (key == "tolerance") {
-      out.tolerance = d;
-    } else if (key == "kernel_fraction") {
-      out.kernel_fraction = d;
-    } else if (key == "elapsed_s") {
-      out.elapsed_seconds = d;
-    } else if (key == "eta_s") {
-      out.eta_seconds = d;
-    } else if (key == "fraction_done") {
-      out.fraction_done = d;
-    } else if (key == "sweeps_per_s") {
-      out.sweeps_per_second = d;
+    } else if (absl::SimpleAtod(value, &d)) {
+      for (const auto& [name, field] : kDoubleFields) {
+        if (key == name) out.*field = d;
+      }
     }
   }
   if (!have_iteration) return false;

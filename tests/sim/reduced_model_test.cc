@@ -26,6 +26,18 @@ std::vector<double> F(const Dynamics& m, std::vector<double> x, std::vector<doub
   return dx;
 }
 
+// A shipped spec from examples/, parsed as viabsolve parses it.
+absl::StatusOr<v1::ProblemSpec> ExampleSpec(const std::string& name) {
+  const std::string path = std::string(VIAB_EXAMPLES_DIR) + "/" + name;
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) return absl::NotFoundError(path + ": cannot open");
+  std::string json;
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) json.append(buf, n);
+  std::fclose(f);
+  return ParseSpecJson(json);
+}
+
 // Table 1-3 box: h, V_K, gamma, chi, alpha, mu, delta_T; commands; wind.
 const std::vector<double> kLo = {9955, 170, -5.2, -1.5, -3.9, -13, 70};
 const std::vector<double> kHi = {10045, 230, 5.2, 1.5, 14.9, 13, 110};
@@ -106,13 +118,7 @@ TEST(ReducedModelTest, ParametersAreChecked) {
 TEST(ReducedModelTest, ShippedSpecsBuild) {
   RegisterAircraftModels();
   for (const char* path : {"reduced_aircraft_demo.json", "reduced_aircraft_paper.json"}) {
-    std::FILE* f = std::fopen((std::string(VIAB_EXAMPLES_DIR) + "/" + path).c_str(), "r");
-    ASSERT_NE(f, nullptr) << path;
-    std::string json;
-    char buf[4096];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) json.append(buf, n);
-    std::fclose(f);
-    auto spec = ParseSpecJson(json);
+    auto spec = ExampleSpec(path);
     ASSERT_TRUE(spec.ok()) << spec.status();
     auto problem = BuildProblem(*spec);
     ASSERT_TRUE(problem.ok()) << path << ": " << problem.status();
@@ -125,13 +131,7 @@ TEST(ReducedModelTest, ShippedSpecsBuild) {
 // schemes must compute the same iterate over a finite horizon (the same Jacobi steps).
 TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
   RegisterAircraftModels();
-  std::FILE* f = std::fopen(VIAB_EXAMPLES_DIR "/reduced_aircraft_paper.json", "r");
-  ASSERT_NE(f, nullptr);
-  std::string json;
-  char buf[4096];
-  for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) json.append(buf, n);
-  std::fclose(f);
-  auto spec = ParseSpecJson(json);
+  auto spec = ExampleSpec("reduced_aircraft_paper.json");
   ASSERT_TRUE(spec.ok()) << spec.status();
   const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
   for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
