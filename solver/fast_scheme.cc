@@ -38,6 +38,12 @@ namespace {
 
 constexpr int kLanes = 16;
 
+// Sixteen lanes of a line. GCC/Clang vector extensions: one AVX-512 register here, two
+// AVX2 or four SSE registers elsewhere; the min-max's accumulators stay in registers.
+using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
+// Lane-wise comparisons of Lanes give Ints (-1 true, 0 false).
+using Ints = int32_t __attribute__((vector_size(kLanes * sizeof(int32_t))));
+
 int ThreadId() {
 #ifdef _OPENMP
   return omp_get_thread_num();
@@ -74,6 +80,10 @@ class FastScheme : public Scheme {
     std::vector<double> x, u, v, f;
     std::vector<int> index;
     AlignedBuffer out;
+    // This sweep's statistics per lane, reduced once per sweep (not per line): the
+    // horizontal reductions cost more than a line's update loop.
+    Lanes residual{};
+    Ints kernel{}, left{};
   };
 
   void Layout();
@@ -84,9 +94,15 @@ class FastScheme : public Scheme {
   void LineCoordinates(int64_t line, std::vector<int>& idx) const;
   // idx: the line's index along each outer internal axis (kept by the caller, so the hot
   // path does no integer division).
-  void ProcessLine(int64_t line, const int* idx, const float* src, float* dst, Scratch& s,
-                   SweepStats& st) const;
+  void ProcessLine(int64_t line, const int* idx, const float* src, float* dst, Scratch& s) const;
   void Hamiltonian(const float* row, Scratch& s) const;
+  // H on `Chunks` consecutive 16-lane chunks of a line from `chunk` on, in one pass over
+  // program_: the program's bookkeeping is shared by the chunks, and their independent
+  // accumulators keep the vector units busy.
+  template <int Chunks>
+  void HamiltonianChunks(const float* row, int chunk, Scratch& s) const;
+  // Flattens plan_ into program_ (the order Hamiltonian evaluates terms in).
+  void CompileProgram();
   int64_t SpecOffset(int64_t line) const;
   // Calls visit(internal node, index in the layer) for every node of layer k of grid axis 0.
   template <typename Visit>
@@ -116,6 +132,19 @@ class FastScheme : public Scheme {
     std::vector<std::pair<int, int64_t>> writes;  // (state component, column)
   };
   std::vector<EvaluationPoint> points_;
+  // The min-max as a flat program: every term evaluation of a node, in evaluation order,
+  // as the offsets of its f / h column in a table row and of its axis's differences in the
+  // scratch arrays. Walking it costs two integer loads per term; walking the plan's nested
+  // vectors cost more scalar work than the vector arithmetic it drove.
+  struct TermRef {
+    int32_t column;  // (1 + column) * line_len_
+    int32_t diff;    // axis * pad_
+  };
+  struct GroupProgram {
+    int32_t control_combos, disturbance_combos, v_terms, uv_terms, u_terms;
+  };
+  std::vector<TermRef> program_;
+  std::vector<GroupProgram> group_program_;
   // A table row: the stable step, then each column of f_i / h_i, line_len_ floats each (no
   // padding: the vector loads run into the next column, harmlessly, see ProcessLine).
   int64_t row_floats_ = 0;
@@ -371,6 +400,7 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   PlanEvaluations();
   term_axis_.clear();
   for (const TermLayout& t : plan_.terms) term_axis_.push_back(inv_perm_[t.state]);
+  CompileProgram();
   row_floats_ = (1 + plan_.columns) * line_len_;
   const uint64_t value_bytes =
       static_cast<uint64_t>(lines_) * line_len_ * 4 * (p_.settings.horizon > 0 ? 2 : 1);
@@ -384,7 +414,7 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
     s.h.Resize(pad_);
     int64_t max_nv = 1;
     for (const Group& g : plan_.groups) max_nv = std::max(max_nv, g.disturbance_combos);
-    s.sv.Resize(static_cast<size_t>(max_nv) * kLanes);
+    s.sv.Resize(static_cast<size_t>(max_nv) * 2 * kLanes);  // HamiltonianChunks<2>
     if (!tabulated_) s.row.Resize(row_floats_ + kLanes);
     s.x.assign(n_, 0);
     s.u.assign(p_.controls.components(), 0);
@@ -494,10 +524,6 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   return absl::OkStatus();
 }
 
-// Sixteen lanes of a line. GCC/Clang vector extensions: one AVX-512 register here, two
-// AVX2 or four SSE registers elsewhere; the min-max's accumulators stay in registers.
-using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
-
 inline Lanes Load(const float* p) {
   Lanes v;
   std::memcpy(&v, p, sizeof(v));
@@ -509,55 +535,101 @@ inline Lanes Max(Lanes a, Lanes b) { return a > b ? a : b; }
 // p^r f^+ + p^l f^- for a column of f / h and the line's differences.
 inline Lanes Upwind(Lanes f, Lanes right, Lanes left) { return f * (f > 0.0f ? right : left); }
 
-void FastScheme::Hamiltonian(const float* row, Scratch& s) const {
-  const int pad = pad_;
-  const float* dr_base = s.diff_right.data();
-  const float* dl_base = s.diff_left.data();
-  Lanes* sv = reinterpret_cast<Lanes*>(s.sv.data());
-  for (int chunk = 0; chunk < pad; chunk += kLanes) {
-    auto term = [&](const GroupTerm& t, int64_t column) {
-      const int axis = term_axis_[t.term];
-      return Upwind(Load(row + (1 + column) * line_len_ + chunk),
-                    Load(dr_base + axis * pad + chunk), Load(dl_base + axis * pad + chunk));
-    };
-    Lanes h = Splat(0.0f);
-    for (const Group& g : plan_.groups) {
-      const int64_t nv = g.disturbance_combos;
-      // S_v[b]: the terms that do not depend on the controls, once per disturbance.
-      for (int64_t b = 0; b < nv; ++b) {
-        Lanes acc = Splat(0.0f);
-        for (const GroupTerm& t : g.v_terms) {
-          acc += term(t, t.control_column[0] + t.disturbance_column[b]);
-        }
-        sv[b] = acc;
-      }
-      Lanes worst_without_u = Splat(-std::numeric_limits<float>::infinity());
-      if (g.uv_terms.empty()) {
-        for (int64_t b = 0; b < nv; ++b) worst_without_u = Max(worst_without_u, sv[b]);
-      }
-      Lanes best = Splat(std::numeric_limits<float>::infinity());
-      for (int64_t a = 0; a < g.control_combos; ++a) {
-        Lanes worst = worst_without_u;
-        if (!g.uv_terms.empty()) {
-          for (int64_t b = 0; b < nv; ++b) {
-            Lanes acc = sv[b];
-            for (const GroupTerm& t : g.uv_terms) {
-              acc += term(t, t.control_column[a] + t.disturbance_column[b]);
-            }
-            worst = Max(worst, acc);
+void FastScheme::CompileProgram() {
+  program_.clear();
+  group_program_.clear();
+  auto ref = [&](const GroupTerm& t, int64_t column) {
+    program_.push_back({static_cast<int32_t>((1 + column) * line_len_),
+                        static_cast<int32_t>(term_axis_[t.term] * pad_)});
+  };
+  for (const Group& g : plan_.groups) {
+    group_program_.push_back(
+        {static_cast<int32_t>(g.control_combos), static_cast<int32_t>(g.disturbance_combos),
+         static_cast<int32_t>(g.v_terms.size()), static_cast<int32_t>(g.uv_terms.size()),
+         static_cast<int32_t>(g.u_terms.size())});
+    for (int64_t b = 0; b < g.disturbance_combos; ++b) {
+      for (const GroupTerm& t : g.v_terms) ref(t, t.control_column[0] + t.disturbance_column[b]);
+    }
+    for (int64_t a = 0; a < g.control_combos; ++a) {
+      if (!g.uv_terms.empty()) {
+        for (int64_t b = 0; b < g.disturbance_combos; ++b) {
+          for (const GroupTerm& t : g.uv_terms) {
+            ref(t, t.control_column[a] + t.disturbance_column[b]);
           }
         }
-        for (const GroupTerm& t : g.u_terms) worst += term(t, t.control_column[a]);
-        best = Min(best, worst);
       }
-      h += best;
+      for (const GroupTerm& t : g.u_terms) ref(t, t.control_column[a]);
     }
-    std::memcpy(s.h.data() + chunk, &h, sizeof(h));
   }
 }
 
-void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, float* dst, Scratch& s,
-                             SweepStats& st) const {
+template <int Chunks>
+void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) const {
+  const float* dr = s.diff_right.data() + chunk;
+  const float* dl = s.diff_left.data() + chunk;
+  row += chunk;
+  Lanes* sv = reinterpret_cast<Lanes*>(s.sv.data());
+  const TermRef* t = program_.data();
+  // acc[c] += the term *t on chunk c; the same additions in the same order as one chunk at
+  // a time, so the result does not depend on how the line is split.
+  auto add_term = [&](Lanes* acc) {
+    for (int c = 0; c < Chunks; ++c) {
+      const int o = c * kLanes;
+      acc[c] += Upwind(Load(row + t->column + o), Load(dr + t->diff + o), Load(dl + t->diff + o));
+    }
+    ++t;
+  };
+  Lanes h[Chunks];
+  for (int c = 0; c < Chunks; ++c) h[c] = Splat(0.0f);
+  for (const GroupProgram& g : group_program_) {
+    // S_v[b]: the terms that do not depend on the controls, once per disturbance.
+    for (int b = 0; b < g.disturbance_combos; ++b) {
+      Lanes acc[Chunks];
+      for (int c = 0; c < Chunks; ++c) acc[c] = Splat(0.0f);
+      for (int k = 0; k < g.v_terms; ++k) add_term(acc);
+      for (int c = 0; c < Chunks; ++c) sv[b * Chunks + c] = acc[c];
+    }
+    Lanes worst_without_u[Chunks];
+    for (int c = 0; c < Chunks; ++c) {
+      worst_without_u[c] = Splat(-std::numeric_limits<float>::infinity());
+    }
+    if (g.uv_terms == 0) {
+      for (int b = 0; b < g.disturbance_combos; ++b) {
+        for (int c = 0; c < Chunks; ++c) {
+          worst_without_u[c] = Max(worst_without_u[c], sv[b * Chunks + c]);
+        }
+      }
+    }
+    Lanes best[Chunks];
+    for (int c = 0; c < Chunks; ++c) best[c] = Splat(std::numeric_limits<float>::infinity());
+    for (int a = 0; a < g.control_combos; ++a) {
+      Lanes worst[Chunks];
+      for (int c = 0; c < Chunks; ++c) worst[c] = worst_without_u[c];
+      if (g.uv_terms != 0) {
+        for (int b = 0; b < g.disturbance_combos; ++b) {
+          Lanes acc[Chunks];
+          for (int c = 0; c < Chunks; ++c) acc[c] = sv[b * Chunks + c];
+          for (int k = 0; k < g.uv_terms; ++k) add_term(acc);
+          for (int c = 0; c < Chunks; ++c) worst[c] = Max(worst[c], acc[c]);
+        }
+      }
+      for (int k = 0; k < g.u_terms; ++k) add_term(worst);
+      for (int c = 0; c < Chunks; ++c) best[c] = Min(best[c], worst[c]);
+    }
+    for (int c = 0; c < Chunks; ++c) h[c] += best[c];
+  }
+  for (int c = 0; c < Chunks; ++c)
+    std::memcpy(s.h.data() + chunk + c * kLanes, &h[c], sizeof(Lanes));
+}
+
+void FastScheme::Hamiltonian(const float* row, Scratch& s) const {
+  int chunk = 0;
+  for (; chunk + 2 * kLanes <= pad_; chunk += 2 * kLanes) HamiltonianChunks<2>(row, chunk, s);
+  if (chunk < pad_) HamiltonianChunks<1>(row, chunk, s);
+}
+
+void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, float* dst,
+                             Scratch& s) const {
   const int len = line_len_, pad = pad_;
   const float* vc = src + line * len;
   float* dr_base = s.diff_right.data();
@@ -621,29 +693,19 @@ void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, flo
   Hamiltonian(row, s);
   // V += delta max(H, 0), in a buffer first: only the line's own lanes are stored.
   float* out = s.out.data();
-  Lanes residual = Splat(0.0f);
-  float kernel = 0, left = 0;
   for (int c = 0; c < pad; c += kLanes) {
     const Lanes in_line = Load(update_mask_.data() + c);
+    const Ints mask = in_line > 0.0f;
     const Lanes rise = Max(Load(s.h.data() + c), Splat(0.0f)) * in_line;
     const Lanes old = Load(vc + c);
     const Lanes v = old + Load(row + c) * rise;
     std::memcpy(out + c, &v, sizeof(v));
-    residual = Max(residual, rise);
-    const Lanes inside = (v <= 0.0f ? Splat(1.0f) : Splat(0.0f)) * in_line;
-    const Lanes leaving =
-        (old <= 0.0f ? Splat(1.0f) : Splat(0.0f)) * (Splat(1.0f) - inside) * in_line;
-    for (int j = 0; j < kLanes; ++j) {
-      kernel += inside[j];
-      left += leaving[j];
-    }
+    s.residual = Max(s.residual, rise);
+    const Ints inside = (v <= 0.0f) & mask;
+    s.kernel -= inside;  // inside is -1 where true
+    s.left -= (old <= 0.0f) & ~inside & mask;
   }
   std::memcpy(dst + line * len, out, sizeof(float) * len);
-  float r = 0;
-  for (int j = 0; j < kLanes; ++j) r = std::max(r, residual[j]);
-  st.residual_rate = std::max(st.residual_rate, static_cast<double>(r));
-  st.kernel_nodes += static_cast<int64_t>(kernel);
-  st.sign_changes += static_cast<int64_t>(left);
 }
 
 SweepStats FastScheme::Sweep() {
@@ -663,7 +725,9 @@ SweepStats FastScheme::Sweep() {
 #pragma omp parallel num_threads(threads_)
   {
     Scratch& s = scratch_[ThreadId()];
-    SweepStats mine;
+    s.residual = Splat(0.0f);
+    s.kernel = Ints{};
+    s.left = Ints{};
     for (const std::vector<int64_t>& phase : phases_) {
       const int64_t count = static_cast<int64_t>(phase.size());
 #pragma omp for schedule(dynamic, 1)
@@ -676,7 +740,7 @@ SweepStats FastScheme::Sweep() {
         }
         for (int64_t l = 0; l < lines_per_slab_; ++l) {
           if (!Frozen(idx)) {
-            ProcessLine(line, idx, src, dst, s, mine);
+            ProcessLine(line, idx, src, dst, s);
           } else if (jacobi) {
             std::memcpy(dst + line * line_len_, src + line * line_len_, sizeof(float) * line_len_);
           }
@@ -691,6 +755,12 @@ SweepStats FastScheme::Sweep() {
           }
         }
       }
+    }
+    SweepStats mine;
+    for (int j = 0; j < kLanes; ++j) {
+      mine.residual_rate = std::max(mine.residual_rate, static_cast<double>(s.residual[j]));
+      mine.kernel_nodes += s.kernel[j];
+      mine.sign_changes += s.left[j];
     }
 #pragma omp critical
     {
