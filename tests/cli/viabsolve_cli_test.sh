@@ -57,12 +57,17 @@ cat >"$tmp/big.json" <<'JSON'
           {"lower": -1, "upper": 1, "nodes": 81}],
  "controls": [{"lower": -1, "upper": 1, "count": 2}, {"values": [0]}, {"values": [0]}],
  "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [0]}, {"values": [0]}],
- "solver": {"max_iterations": 600}}
+ "solver": {"max_iterations": 3000, "tolerance": 1e-9}}
 JSON
 "$bin" "$tmp/big.json" -o "$tmp/big_ref.h5" -q >/dev/null
-"$bin" "$tmp/big.json" -o "$tmp/big.h5" -q >/dev/null 2>"$tmp/int.err" &
+# Interrupt once sweeps run (the first progress line), not after a fixed time: 3000 sweeps
+# at a tolerance the float32 iterate never reaches leave seconds to spare at any speed.
+"$bin" "$tmp/big.json" -o "$tmp/big.h5" --progress-format lines >"$tmp/int.out" 2>"$tmp/int.err" &
 pid=$!
-sleep 0.8
+for _ in $(seq 600); do
+  grep -q '^progress iteration=' "$tmp/int.out" 2>/dev/null && break
+  sleep 0.05
+done
 kill -INT $pid
 wait $pid
 rc=$?
