@@ -15,11 +15,18 @@
 //   read. A finite horizon (one uniform time) uses Jacobi steps into a second array.
 // - Iterates never decrease (monotone scheme from V_0 = g), so max(V + delta H, g) is
 //   V + delta max(H, 0): g is not needed after V_0, and the residual rate is max(H, 0).
+// - LOCAL_SOLVE: instead of a step delta H, each node rises to a safe under-estimate of the
+//   value that solves its own equation H = 0 given its neighbours (LocalSolveStep).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <new>
+#include <utility>
+
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -82,6 +89,7 @@ class FastScheme : public Scheme {
     AlignedBuffer out;
     // This sweep's statistics per lane, reduced once per sweep (not per line): the
     // horizontal reductions cost more than a line's update loop.
+    AlignedBuffer piece_s, slope0;
     Lanes residual{};
     Ints kernel{}, left{};
   };
@@ -99,8 +107,11 @@ class FastScheme : public Scheme {
   // H on `Chunks` consecutive 16-lane chunks of a line from `chunk` on, in one pass over
   // program_: the program's bookkeeping is shared by the chunks, and their independent
   // accumulators keep the vector units busy.
-  template <int Chunks>
+  template <int Chunks, bool kPieces>
   void HamiltonianChunks(const float* row, int chunk, Scratch& s) const;
+  // LOCAL_SOLVE: how far V may rise at the nodes of chunk c (lane offset), given H there
+  // (h0 = max(H, 0)) and LOCAL_CFL's rise `cfl`. See "Local solves" below.
+  Lanes LocalSolveStep(const float* row, int c, Lanes h0, Lanes cfl, Scratch& s) const;
   // Flattens plan_ into program_ (the order Hamiltonian evaluates terms in).
   void CompileProgram();
   int64_t SpecOffset(int64_t line) const;
@@ -145,6 +156,9 @@ class FastScheme : public Scheme {
   };
   std::vector<TermRef> program_;
   std::vector<GroupProgram> group_program_;
+  int pieces_ = 0;
+  int64_t slope_column_ = 0;
+  bool local_solve_ = false;
   // A table row: the stable step, then each column of f_i / h_i, line_len_ floats each (no
   // padding: the vector loads run into the next column, harmlessly, see ProcessLine).
   int64_t row_floats_ = 0;
@@ -364,9 +378,11 @@ void FastScheme::FillRow(int64_t reduced_line, float* row, Scratch& s) const {
     }
     // The node's stable step: max over (u, v) of sum_i |f_i| / h_i, group by group.
     double rate = 0;
+    int piece = 0;
     for (const Group& g : plan_.groups) {
       double group_max = 0;
-      for (int64_t a = 0; a < g.control_combos; ++a) {
+      for (int64_t a = 0; a < g.control_combos; ++a, ++piece) {
+        double piece_max = 0;
         for (int64_t b = 0; b < g.disturbance_combos; ++b) {
           double sum = 0;
           for (const auto* list : {&g.v_terms, &g.u_terms, &g.uv_terms}) {
@@ -375,8 +391,11 @@ void FastScheme::FillRow(int64_t reduced_line, float* row, Scratch& s) const {
               sum += std::abs(row[col * line_len_ + j]);
             }
           }
-          group_max = std::max(group_max, sum);
+          piece_max = std::max(piece_max, sum);
         }
+        if (local_solve_)
+          row[(slope_column_ + piece) * line_len_ + j] = static_cast<float>(piece_max);
+        group_max = std::max(group_max, piece_max);
       }
       rate += group_max;
     }
@@ -401,7 +420,11 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   term_axis_.clear();
   for (const TermLayout& t : plan_.terms) term_axis_.push_back(inv_perm_[t.state]);
   CompileProgram();
-  row_floats_ = (1 + plan_.columns) * line_len_;
+  pieces_ = 0;
+  for (const Group& g : plan_.groups) pieces_ += static_cast<int>(g.control_combos);
+  local_solve_ = p_.settings.time_step == TimeStepKind::kLocalSolve;
+  slope_column_ = 1 + plan_.columns;
+  row_floats_ = (1 + plan_.columns + (local_solve_ ? pieces_ : 0)) * line_len_;
   const uint64_t value_bytes =
       static_cast<uint64_t>(lines_) * line_len_ * 4 * (p_.settings.horizon > 0 ? 2 : 1);
   const uint64_t table_bytes = static_cast<uint64_t>(reduced_lines_) * row_floats_ * 4;
@@ -415,6 +438,8 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
     int64_t max_nv = 1;
     for (const Group& g : plan_.groups) max_nv = std::max(max_nv, g.disturbance_combos);
     s.sv.Resize(static_cast<size_t>(max_nv) * 2 * kLanes);  // HamiltonianChunks<2>
+    s.piece_s.Resize(static_cast<size_t>(pieces_) * pad_ + kLanes);
+    s.slope0.Resize(pad_);
     if (!tabulated_) s.row.Resize(row_floats_ + kLanes);
     s.x.assign(n_, 0);
     s.u.assign(p_.controls.components(), 0);
@@ -445,7 +470,7 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   max_step = p_.subdomain.Max(max_step);
   min_delta_ = min_step;
   max_delta_ = max_step;
-  if (p_.settings.time_step != TimeStepKind::kLocalCfl) {
+  if (p_.settings.time_step != TimeStepKind::kLocalCfl && !local_solve_) {
     absl::StatusOr<UniformStep> step = ChooseUniformStep(p_.settings, min_step);
     if (!step.ok()) return step.status();
     uniform_delta_ = true;
@@ -563,13 +588,16 @@ void FastScheme::CompileProgram() {
   }
 }
 
-template <int Chunks>
+template <int Chunks, bool kPieces>
 void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) const {
   const float* dr = s.diff_right.data() + chunk;
   const float* dl = s.diff_left.data() + chunk;
   row += chunk;
   Lanes* sv = reinterpret_cast<Lanes*>(s.sv.data());
   const TermRef* t = program_.data();
+  int piece = 0;  // kPieces: the next piece
+  Lanes* pieces = reinterpret_cast<Lanes*>(s.piece_s.data()) + chunk / kLanes * pieces_;
+  const float* slopes = row + slope_column_ * line_len_;
   // acc[c] += the term *t on chunk c; the same additions in the same order as one chunk at
   // a time, so the result does not depend on how the line is split.
   auto add_term = [&](Lanes* acc) {
@@ -579,8 +607,8 @@ void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) cons
     }
     ++t;
   };
-  Lanes h[Chunks];
-  for (int c = 0; c < Chunks; ++c) h[c] = Splat(0.0f);
+  Lanes h[Chunks], slope0[Chunks];
+  for (int c = 0; c < Chunks; ++c) h[c] = slope0[c] = Splat(0.0f);
   for (const GroupProgram& g : group_program_) {
     // S_v[b]: the terms that do not depend on the controls, once per disturbance.
     for (int b = 0; b < g.disturbance_combos; ++b) {
@@ -600,7 +628,8 @@ void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) cons
         }
       }
     }
-    Lanes best[Chunks];
+    Lanes best[Chunks], slope[Chunks];
+    for (int c = 0; c < Chunks; ++c) slope[c] = Splat(0.0f);
     for (int c = 0; c < Chunks; ++c) best[c] = Splat(std::numeric_limits<float>::infinity());
     for (int a = 0; a < g.control_combos; ++a) {
       Lanes worst[Chunks];
@@ -614,18 +643,99 @@ void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) cons
         }
       }
       for (int k = 0; k < g.u_terms; ++k) add_term(worst);
+      if constexpr (kPieces) {
+        const float* b = slopes + piece * line_len_;
+        for (int c = 0; c < Chunks; ++c) {
+          pieces[c * pieces_ + piece] = worst[c];
+          slope[c] = worst[c] < best[c] ? Load(b + c * kLanes) : slope[c];
+        }
+        ++piece;
+      }
       for (int c = 0; c < Chunks; ++c) best[c] = Min(best[c], worst[c]);
+    }
+    if constexpr (kPieces) {
+      for (int c = 0; c < Chunks; ++c) slope0[c] += slope[c];
     }
     for (int c = 0; c < Chunks; ++c) h[c] += best[c];
   }
-  for (int c = 0; c < Chunks; ++c)
+  for (int c = 0; c < Chunks; ++c) {
     std::memcpy(s.h.data() + chunk + c * kLanes, &h[c], sizeof(Lanes));
+    if constexpr (kPieces) {
+      std::memcpy(s.slope0.data() + chunk + c * kLanes, &slope0[c], sizeof(Lanes));
+    }
+  }
 }
 
 void FastScheme::Hamiltonian(const float* row, Scratch& s) const {
   int chunk = 0;
-  for (; chunk + 2 * kLanes <= pad_; chunk += 2 * kLanes) HamiltonianChunks<2>(row, chunk, s);
-  if (chunk < pad_) HamiltonianChunks<1>(row, chunk, s);
+  if (local_solve_) {
+    for (; chunk < pad_; chunk += kLanes) HamiltonianChunks<1, true>(row, chunk, s);
+    return;
+  }
+  for (; chunk + 2 * kLanes <= pad_; chunk += 2 * kLanes)
+    HamiltonianChunks<2, false>(row, chunk, s);
+  if (chunk < pad_) HamiltonianChunks<1, false>(row, chunk, s);
+}
+
+// Local solves (LOCAL_SOLVE). As a function of the node's own value V + s (neighbours
+// fixed), each term is affine with slope -|f_i| / h_i, so H(s) = sum_g min_u max_v of affine
+// functions, decreasing. LOCAL_CFL rises by delta H(0) with delta = 1 / max over (u, v) of
+// the slope's size: safe for any active (u, v), and short of the root wherever the active
+// pieces are flatter, so the iterate walks "lazily". The root s* of H itself keeps every
+// property the convergence proof needs: it is monotone in the neighbours (H grows with
+// them), V + s* <= the fixed point whenever the neighbours are, and the fixed points are
+// those of eq. (9) (V = max(V + s*, g) iff H(V) <= 0, = 0 where V > g). Any s in
+// [delta H(0), s*] keeps them too. The scheme takes such an s cheaply:
+// - each group's pieces S_gu = max_v (its sum at s = 0) with slope bounded by
+//   B_gu = max_v sum |f_i| / h_i (tabulated), so L(s) = sum_g min_u (S_gu - s B_gu) <= H(s)
+//   and the root of L is <= s*; L is concave (a sum of minima of lines);
+// - Newton's step from 0 on L (with the slopes of the pieces lowest at 0) lands on L's root
+//   or beyond it (concave); L(x) >= 0 means it is not beyond; otherwise the chord from
+//   (0, H(0)) to (x, L(x)) lies below L on [0, x] and crosses zero before L's root;
+// - never less than LOCAL_CFL's rise.
+// Measured: 831 -> 559 sweeps to converge on the paper's box at 12x12x6^5, the same kernel.
+
+// 1 / x, from below by at most ~1e-4 relative (a safe under-estimate of a root's distance
+// needs no exact division, and AVX-512's 14-bit reciprocal costs a fraction of one).
+inline Lanes ShortReciprocal(Lanes x) {
+#ifdef __AVX512F__
+  static_assert(sizeof(Lanes) == sizeof(__m512));
+  __m512 r;
+  std::memcpy(&r, &x, sizeof(r));
+  r = _mm512_maskz_rcp14_ps(0xFFFF, r);
+  Lanes out;
+  std::memcpy(&out, &r, sizeof(out));
+  return out * (1.0f - 2e-4f);
+#else
+  return (1.0f - 2e-4f) / x;
+#endif
+}
+
+// Piece p of the chunk at lane offset c, as HamiltonianChunks<.., true> stored it.
+inline Lanes PieceAt(const AlignedBuffer& pieces, int count, int c, int p) {
+  return reinterpret_cast<const Lanes*>(pieces.data())[c / kLanes * count + p];
+}
+
+Lanes FastScheme::LocalSolveStep(const float* row, int c, Lanes h0, Lanes cfl, Scratch& s) const {
+  // Newton's step from 0 (the slope of the pieces that are lowest at 0), a little short:
+  // any x works below, and a short one lands where L(x) >= 0 when the step is exact.
+  const Lanes slope0 = Max(Load(s.slope0.data() + c), Splat(std::numeric_limits<float>::min()));
+  const Lanes x = h0 * ShortReciprocal(slope0);
+  Lanes lx = Splat(0.0f);
+  int piece = 0;
+  for (const GroupProgram& g : group_program_) {
+    Lanes best = Splat(std::numeric_limits<float>::infinity());
+    for (int a = 0; a < g.control_combos; ++a, ++piece) {
+      const Lanes b = Load(row + (slope_column_ + piece) * line_len_ + c);
+      best = Min(best, PieceAt(s.piece_s, pieces_, c, piece) - x * b);
+    }
+    lx += best;
+  }
+  // L is concave and decreasing: L(x) >= 0 puts x at or before the root; else the chord
+  // from (0, h0) to (x, L(x)), below L on [0, x], crosses zero before the root.
+  Lanes r = lx >= 0.0f ? x : x * h0 * ShortReciprocal(h0 - lx);
+  r = Max(r, cfl);
+  return h0 > 0.0f ? r : Splat(0.0f);
 }
 
 void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, float* dst,
@@ -698,7 +808,9 @@ void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, flo
     const Ints mask = in_line > 0.0f;
     const Lanes rise = Max(Load(s.h.data() + c), Splat(0.0f)) * in_line;
     const Lanes old = Load(vc + c);
-    const Lanes v = old + Load(row + c) * rise;
+    Lanes step = Load(row + c) * rise;
+    if (local_solve_) step = LocalSolveStep(row, c, rise, step, s);
+    const Lanes v = old + step;
     std::memcpy(out + c, &v, sizeof(v));
     s.residual = Max(s.residual, rise);
     const Ints inside = (v <= 0.0f) & mask;

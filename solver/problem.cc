@@ -99,6 +99,8 @@ const char* TimeStepName(TimeStepKind t) {
       return "global_cfl";
     case TimeStepKind::kFixed:
       return "fixed";
+    case TimeStepKind::kLocalSolve:
+      return "local_solve";
   }
   return "?";
 }
@@ -230,6 +232,9 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
     case viab::v1::FIXED:
       s.time_step = TimeStepKind::kFixed;
       break;
+    case viab::v1::LOCAL_SOLVE:
+      s.time_step = TimeStepKind::kLocalSolve;
+      break;
     default:
       s.time_step = TimeStepKind::kLocalCfl;
   }
@@ -253,6 +258,11 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   s.max_iterations = o.max_iterations();
   s.max_wall_time = o.max_wall_time_s();
   s.horizon = o.horizon_s();
+  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalSolve) {
+    return InvalidArgumentError(
+        "solver.time_step: LOCAL_SOLVE cannot be used with horizon_s (it has no time step; a "
+        "finite horizon needs one uniform delta: use GLOBAL_CFL or FIXED)");
+  }
   if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalCfl &&
       o.time_step() == viab::v1::LOCAL_CFL) {
     return InvalidArgumentError(

@@ -19,7 +19,7 @@
 namespace viab {
 
 enum class SchemeKind { kFast, kReference };
-enum class TimeStepKind { kLocalCfl, kGlobalCfl, kFixed };
+enum class TimeStepKind { kLocalCfl, kGlobalCfl, kFixed, kLocalSolve };
 
 const char* SchemeName(SchemeKind s);
 const char* TimeStepName(TimeStepKind t);

@@ -55,7 +55,10 @@ class ReferenceScheme : public Scheme {
     g_max = p_.subdomain.Max(g_max);
     exit_ = ExitValues(grid, g_max);
     const double min_step = p_.subdomain.Min(*std::min_element(delta_.begin(), delta_.end()));
-    if (p_.settings.time_step != TimeStepKind::kLocalCfl) {
+    // LOCAL_SOLVE: the reference stays eq. (9) literally, with LOCAL_CFL's steps (the same
+    // fixed point), so that it can check the fast scheme's local solves.
+    if (p_.settings.time_step != TimeStepKind::kLocalCfl &&
+        p_.settings.time_step != TimeStepKind::kLocalSolve) {
       absl::StatusOr<UniformStep> step = ChooseUniformStep(p_.settings, min_step);
       if (!step.ok()) return step.status();
       std::fill(delta_.begin(), delta_.end(), step->delta);
@@ -142,7 +145,10 @@ class ReferenceScheme : public Scheme {
   int threads() const override { return threads_; }
   std::string Describe() const override {
     return absl::StrCat("reference scheme: double, Jacobi, ", p_.controls.size(), " x ",
-                        p_.disturbances.size(), " (u, v) per node, ", threads_, " threads");
+                        p_.disturbances.size(), " (u, v) per node, ", threads_, " threads",
+                        p_.settings.time_step == TimeStepKind::kLocalSolve
+                            ? "; LOCAL_SOLVE runs as LOCAL_CFL here (eq. 9 literally)"
+                            : "");
   }
 
  private:
