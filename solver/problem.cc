@@ -235,8 +235,12 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
     case viab::v1::LOCAL_SOLVE:
       s.time_step = TimeStepKind::kLocalSolve;
       break;
-    default:
+    case viab::v1::LOCAL_CFL:
       s.time_step = TimeStepKind::kLocalCfl;
+      break;
+    default:
+      // Unspecified: the fewest sweeps (a finite horizon switches to GLOBAL_CFL below).
+      s.time_step = TimeStepKind::kLocalSolve;
   }
   for (auto [name, v] : {std::pair{"solver.fixed_delta_s", o.fixed_delta_s()},
                          std::pair{"solver.tolerance", o.tolerance()},
@@ -258,19 +262,19 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   s.max_iterations = o.max_iterations();
   s.max_wall_time = o.max_wall_time_s();
   s.horizon = o.horizon_s();
-  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalSolve) {
+  if (s.horizon > 0 && o.time_step() == viab::v1::LOCAL_SOLVE) {
     return InvalidArgumentError(
         "solver.time_step: LOCAL_SOLVE cannot be used with horizon_s (it has no time step; a "
         "finite horizon needs one uniform delta: use GLOBAL_CFL or FIXED)");
   }
-  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalCfl &&
-      o.time_step() == viab::v1::LOCAL_CFL) {
+  if (s.horizon > 0 && o.time_step() == viab::v1::LOCAL_CFL) {
     return InvalidArgumentError(
         "solver.time_step: LOCAL_CFL cannot be used with horizon_s (a finite horizon needs "
         "one uniform delta: use GLOBAL_CFL or FIXED)");
   }
-  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalCfl)
+  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalSolve) {
     s.time_step = TimeStepKind::kGlobalCfl;
+  }
   if (o.memory_budget_mib() > 0) s.memory_budget_bytes = o.memory_budget_mib() << 20;
   if (o.threads() > 1024) return InvalidArgumentError("solver.threads: at most 1024");
   s.threads = static_cast<int>(o.threads());

@@ -63,7 +63,7 @@ TEST(DoubleIntegratorTest, MisclassificationShrinksUnderRefinement) {
 }
 
 TEST(DoubleIntegratorTest, ReferenceAndFastGiveTheSameKernel) {
-  for (const char* step : {"LOCAL_CFL", "GLOBAL_CFL"}) {
+  for (const char* step : {"LOCAL_CFL", "GLOBAL_CFL", "LOCAL_SOLVE"}) {
     const std::string opt = absl::StrFormat(", \"time_step\": \"%s\"", step);
     Kernel ref = MustSolve(MustBuild(DoubleIntegratorJson(41, 1.0, 0.5, "REFERENCE", opt)));
     Kernel fast = MustSolve(MustBuild(DoubleIntegratorJson(41, 1.0, 0.5, "FAST", opt)));
@@ -82,8 +82,9 @@ TEST(DoubleIntegratorTest, ReferenceAndFastGiveTheSameKernel) {
 }
 
 // Converged on a 4-D chain, where the fast scheme's sweep orders (each outer axis inside a
-// slab forwards or backwards, cycling) and its near-CFL local step both act: the fast and
-// the reference scheme reach the same kernel.
+// slab forwards or backwards, cycling), its near-CFL local step (LOCAL_CFL) and its local
+// solves (LOCAL_SOLVE) act: each reaches the reference scheme's kernel (eq. 9 literally,
+// Jacobi, LOCAL_CFL steps), and the local solves take fewer sweeps than the steps.
 TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
   const std::string json = R"({"model": "linear_chain", "parameters": {"states": 4, "damping": 1},
       "axes": [{"lower": -1, "upper": 1, "nodes": 6}, {"lower": -1, "upper": 1, "nodes": 6},
@@ -92,25 +93,31 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
                    {"values": [-0.3, 0.3]}],
       "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [-0.5, 0.5]},
                        {"values": [0.05]}],
-      "solver": {"scheme": "$0", "tolerance": 1e-7}})";
-  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE")));
-  Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST")));
+      "solver": {"scheme": "$0", "time_step": "$1", "tolerance": 1e-7}})";
+  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL")));
   ASSERT_EQ(ref.stats.stop_reason, "converged");
-  ASSERT_EQ(fast.stats.stop_reason, "converged");
-  int64_t sign = 0, inside = 0;
-  double max_diff = 0;
-  for (size_t n = 0; n < ref.values.size(); ++n) {
-    sign += (ref.values[n] <= 0) != (fast.values[n] <= 0);
-    inside += ref.values[n] <= 0;
-    max_diff = std::max(max_diff, std::abs(double(ref.values[n]) - fast.values[n]));
+  uint64_t sweeps[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const char* step = k == 0 ? "LOCAL_CFL" : "LOCAL_SOLVE";
+    Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST", step)));
+    ASSERT_EQ(fast.stats.stop_reason, "converged") << step;
+    int64_t sign = 0, inside = 0;
+    double max_diff = 0;
+    for (size_t n = 0; n < ref.values.size(); ++n) {
+      sign += (ref.values[n] <= 0) != (fast.values[n] <= 0);
+      inside += ref.values[n] <= 0;
+      max_diff = std::max(max_diff, std::abs(double(ref.values[n]) - fast.values[n]));
+    }
+    EXPECT_GT(inside, 0);
+    EXPECT_LT(inside, static_cast<int64_t>(ref.values.size()));
+    EXPECT_EQ(sign, 0) << step;
+    EXPECT_LT(max_diff, 1e-3) << step;
+    sweeps[k] = fast.stats.iterations;
+    std::cerr << "reference " << ref.stats.iterations << " sweeps, fast " << step << " "
+              << fast.stats.iterations << ", kernel " << inside << " of " << ref.values.size()
+              << ", max |dV| " << max_diff << "\n";
   }
-  EXPECT_GT(inside, 0);
-  EXPECT_LT(inside, static_cast<int64_t>(ref.values.size()));
-  EXPECT_EQ(sign, 0);
-  EXPECT_LT(max_diff, 1e-3);
-  std::cerr << "reference " << ref.stats.iterations << " sweeps, fast " << fast.stats.iterations
-            << ", kernel " << inside << " of " << ref.values.size() << ", max |dV| " << max_diff
-            << "\n";
+  EXPECT_LT(sweeps[1], sweeps[0]);
 }
 
 // Run to the same finite horizon (a fixed number of Jacobi steps of the same delta), the

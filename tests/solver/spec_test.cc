@@ -31,7 +31,7 @@ TEST(SpecTest, ValidSpecBuilds) {
   EXPECT_EQ(p.controls.size(), 2);
   EXPECT_DOUBLE_EQ(p.settings.tolerance, 1e-6);
   EXPECT_DOUBLE_EQ(p.settings.tolerance_rate(), 1e-4);
-  EXPECT_EQ(p.settings.time_step, TimeStepKind::kLocalCfl);
+  EXPECT_EQ(p.settings.time_step, TimeStepKind::kLocalSolve);
 }
 
 struct BadCase {
@@ -79,7 +79,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "solver.tolerance: must be >= 0"},
         BadCase{"\"scheme\": \"FAST\"",
                 "\"scheme\": \"FAST\", \"horizon_s\": 1, \"time_step\": \"LOCAL_CFL\"",
-                "LOCAL_CFL cannot be used with horizon_s"}));
+                "LOCAL_CFL cannot be used with horizon_s"},
+        BadCase{"\"scheme\": \"FAST\"",
+                "\"scheme\": \"FAST\", \"horizon_s\": 1, \"time_step\": \"LOCAL_SOLVE\"",
+                "LOCAL_SOLVE cannot be used with horizon_s"}));
 
 TEST(SpecTest, GridOverTheMemoryBudgetIsResourceExhausted) {
   std::string json = testing::DoubleIntegratorJson(11);
