@@ -669,7 +669,9 @@ void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) cons
 void FastScheme::Hamiltonian(const float* row, Scratch& s) const {
   int chunk = 0;
   if (local_solve_) {
-    for (; chunk < pad_; chunk += kLanes) HamiltonianChunks<1, true>(row, chunk, s);
+    for (; chunk + 2 * kLanes <= pad_; chunk += 2 * kLanes)
+      HamiltonianChunks<2, true>(row, chunk, s);
+    if (chunk < pad_) HamiltonianChunks<1, true>(row, chunk, s);
     return;
   }
   for (; chunk + 2 * kLanes <= pad_; chunk += 2 * kLanes)

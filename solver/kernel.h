@@ -19,7 +19,7 @@ namespace viab {
 
 struct SolveStats {
   std::string scheme;       // "fast" | "reference"
-  std::string time_step;    // "local_cfl" | "global_cfl" | "fixed"
+  std::string time_step;    // "local_solve" | "local_cfl" | "global_cfl" | "fixed"
   std::string description;  // the scheme's own account of its layout
   int threads = 0;
   uint64_t iterations = 0;

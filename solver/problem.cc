@@ -235,12 +235,10 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
     case viab::v1::LOCAL_SOLVE:
       s.time_step = TimeStepKind::kLocalSolve;
       break;
-    case viab::v1::LOCAL_CFL:
-      s.time_step = TimeStepKind::kLocalCfl;
-      break;
     default:
-      // Unspecified: the fewest sweeps (a finite horizon switches to GLOBAL_CFL below).
-      s.time_step = TimeStepKind::kLocalSolve;
+      // Unspecified: LOCAL_CFL (a finite horizon switches to GLOBAL_CFL below). LOCAL_SOLVE
+      // converged in fewer sweeps on the small grids but not on the paper's (performance.md).
+      s.time_step = TimeStepKind::kLocalCfl;
   }
   for (auto [name, v] : {std::pair{"solver.fixed_delta_s", o.fixed_delta_s()},
                          std::pair{"solver.tolerance", o.tolerance()},
@@ -272,7 +270,7 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
         "solver.time_step: LOCAL_CFL cannot be used with horizon_s (a finite horizon needs "
         "one uniform delta: use GLOBAL_CFL or FIXED)");
   }
-  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalSolve) {
+  if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalCfl) {
     s.time_step = TimeStepKind::kGlobalCfl;
   }
   if (o.memory_budget_mib() > 0) s.memory_budget_bytes = o.memory_budget_mib() << 20;

@@ -36,7 +36,7 @@ constexpr double kLocalCflNumber = 0.999;
 
 struct SolverSettings {
   SchemeKind scheme = SchemeKind::kFast;
-  TimeStepKind time_step = TimeStepKind::kLocalSolve;
+  TimeStepKind time_step = TimeStepKind::kLocalCfl;
   double fixed_delta = 0.0;
   double tolerance = 1e-6;  // per kToleranceReferenceStep of pseudo-time
   uint64_t max_iterations = 0;

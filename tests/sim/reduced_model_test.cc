@@ -160,5 +160,47 @@ TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
   EXPECT_LT(max_diff, 1e-5);
 }
 
+// Converged on a small grid of the paper's box: the fast scheme's local solves (LOCAL_SOLVE,
+// the default) and its local steps (LOCAL_CFL) reach the reference scheme's fixed point of
+// eq. (9) (Jacobi, LOCAL_CFL steps), the local solves in fewer sweeps. The aircraft's split
+// min-max (four groups, controls in three) is what the local solves' pieces come from.
+TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
+  RegisterAircraftModels();
+  auto spec = ExampleSpec("reduced_aircraft_paper.json");
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
+  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
+  spec->mutable_solver()->set_tolerance(1e-5);
+  std::vector<Kernel> kernels;
+  for (auto [scheme, step] : {std::pair{v1::REFERENCE, v1::LOCAL_CFL},
+                              std::pair{v1::FAST, v1::LOCAL_CFL},
+                              std::pair{v1::FAST, v1::LOCAL_SOLVE}}) {
+    spec->mutable_solver()->set_scheme(scheme);
+    spec->mutable_solver()->set_time_step(step);
+    auto problem = BuildProblem(*spec);
+    ASSERT_TRUE(problem.ok()) << problem.status();
+    auto kernel = Solve(*problem);
+    ASSERT_TRUE(kernel.ok()) << kernel.status();
+    ASSERT_EQ(kernel->stats.stop_reason, "converged");
+    kernels.push_back(*std::move(kernel));
+  }
+  for (int k = 1; k < 3; ++k) {
+    double max_diff = 0;
+    int64_t sign = 0;
+    for (size_t n = 0; n < kernels[0].values.size(); ++n) {
+      const double a = kernels[0].values[n], b = kernels[k].values[n];
+      max_diff = std::max(max_diff, std::abs(a - b));
+      sign += (a <= 0) != (b <= 0);
+    }
+    EXPECT_EQ(sign, 0) << k;
+    // All three stop at the tolerance, not at the fixed point: within the distance left.
+    EXPECT_LT(max_diff, 5e-3) << k;
+    std::cerr << "reference " << kernels[0].stats.iterations << " sweeps; fast "
+              << kernels[k].stats.time_step << " " << kernels[k].stats.iterations
+              << ", max |dV| " << max_diff << "\n";
+  }
+  EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
+}
+
 }  // namespace
 }  // namespace viab

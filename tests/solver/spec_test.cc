@@ -31,7 +31,7 @@ TEST(SpecTest, ValidSpecBuilds) {
   EXPECT_EQ(p.controls.size(), 2);
   EXPECT_DOUBLE_EQ(p.settings.tolerance, 1e-6);
   EXPECT_DOUBLE_EQ(p.settings.tolerance_rate(), 1e-4);
-  EXPECT_EQ(p.settings.time_step, TimeStepKind::kLocalSolve);
+  EXPECT_EQ(p.settings.time_step, TimeStepKind::kLocalCfl);
 }
 
 struct BadCase {
