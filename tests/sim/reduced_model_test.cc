@@ -172,9 +172,9 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
   for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
   spec->mutable_solver()->set_tolerance(1e-5);
   std::vector<Kernel> kernels;
-  for (auto [scheme, step] : {std::pair{v1::REFERENCE, v1::LOCAL_CFL},
-                              std::pair{v1::FAST, v1::LOCAL_CFL},
-                              std::pair{v1::FAST, v1::LOCAL_SOLVE}}) {
+  for (auto [scheme, step] :
+       {std::pair{v1::REFERENCE, v1::LOCAL_CFL}, std::pair{v1::FAST, v1::LOCAL_CFL},
+        std::pair{v1::FAST, v1::LOCAL_SOLVE}}) {
     spec->mutable_solver()->set_scheme(scheme);
     spec->mutable_solver()->set_time_step(step);
     auto problem = BuildProblem(*spec);
@@ -196,8 +196,8 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
     // All three stop at the tolerance, not at the fixed point: within the distance left.
     EXPECT_LT(max_diff, 5e-3) << k;
     std::cerr << "reference " << kernels[0].stats.iterations << " sweeps; fast "
-              << kernels[k].stats.time_step << " " << kernels[k].stats.iterations
-              << ", max |dV| " << max_diff << "\n";
+              << kernels[k].stats.time_step << " " << kernels[k].stats.iterations << ", max |dV| "
+              << max_diff << "\n";
   }
   EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
 }
