@@ -9,7 +9,7 @@
 #
 # Usage: bench/scale.sh [--viabsolve BIN] [--out DIR] [--threads N] [--grids "S M ..."]
 #                       [--cap SECONDS] [--np N] [--tiny] [--converge]
-#   --grids   which of the fast-scheme grids below to run (default: all); the reference
+#   --grids   which of the fast-scheme grids below to run (default: all but line30); the reference
 #             always runs on the smallest (1e5, or tiny), for the speed-up in the same run
 #   --cap     max_wall_time_s of every grid, setup included (default 90; the paper's: 3x)
 #   The grids from 3e7 up also stop after a few sweeps (setup alone takes minutes there):
@@ -52,6 +52,9 @@ declare -A shape=(
   [1e7]="20 20 8 8 8 8 8"
   [3e7]="24 24 9 9 9 9 9"
   [paper]="30 30 10 10 10 10 10"
+  # Not in the default list: lines of 30 like the paper's grid in 1/8 of its nodes, for A/B
+  # timing of the sweep (docs/performance.md: 60 sweeps, `--grids line30`).
+  [line30]="30 30 6 10 6 6 6"
 )
 if ((tiny)); then
   order=(tiny)
@@ -128,7 +131,7 @@ PY
 
 printf 'grid\tscheme\tranks\tnodes\tsweeps\tsetup_s\ts_per_sweep\tMupdates_per_s\tpeak_rss_GiB\tkernel_fraction\tresidual\tstop\tthreads\n' >"$out/scale.tsv"
 run "$smallest" REFERENCE 0 "$ref_iterations"
-declare -A sweep_cap=([3e7]=40 [paper]=25)
+declare -A sweep_cap=([3e7]=40 [paper]=25 [line30]=60)
 for g in "${order[@]}"; do
   c=$cap
   [ "$g" = paper ] && c=$((cap * 3))
