@@ -38,6 +38,34 @@ absl::StatusOr<v1::ProblemSpec> ExampleSpec(const std::string& name) {
   return ParseSpecJson(json);
 }
 
+// The paper's game (box, candidates) on a coarse 4x5x3x3x4x3x3 grid: small enough for the
+// reference scheme.
+absl::StatusOr<v1::ProblemSpec> CoarsePaperSpec() {
+  RegisterAircraftModels();
+  absl::StatusOr<v1::ProblemSpec> spec = ExampleSpec("reduced_aircraft_paper.json");
+  if (!spec.ok()) return spec;
+  const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
+  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
+  return spec;
+}
+
+// Two kernels on one grid, node by node.
+struct KernelDifference {
+  double max_abs = 0;  // max |V_a - V_b|
+  int64_t sign = 0;    // nodes inside one kernel and not the other
+  int64_t inside = 0;  // nodes inside a
+};
+KernelDifference Compare(const Kernel& a, const Kernel& b) {
+  KernelDifference d;
+  for (size_t n = 0; n < a.values.size(); ++n) {
+    const double x = a.values[n], y = b.values[n];
+    d.max_abs = std::max(d.max_abs, std::abs(x - y));
+    d.sign += (x <= 0) != (y <= 0);
+    d.inside += x <= 0;
+  }
+  return d;
+}
+
 // Table 1-3 box: h, V_K, gamma, chi, alpha, mu, delta_T; commands; wind.
 const std::vector<double> kLo = {9955, 170, -5.2, -1.5, -3.9, -13, 70};
 const std::vector<double> kHi = {10045, 230, 5.2, 1.5, 14.9, 13, 110};
@@ -130,11 +158,8 @@ TEST(ReducedModelTest, ShippedSpecsBuild) {
 // evaluation fills every column it matches): on the paper's game at a coarse grid both
 // schemes must compute the same iterate over a finite horizon (the same Jacobi steps).
 TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
-  RegisterAircraftModels();
-  auto spec = ExampleSpec("reduced_aircraft_paper.json");
+  auto spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();
-  const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
-  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
   spec->mutable_solver()->set_time_step(v1::GLOBAL_CFL);
   spec->mutable_solver()->set_horizon_s(1.0);
   std::vector<Kernel> kernels;
@@ -147,29 +172,19 @@ TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
     kernels.push_back(*std::move(kernel));
   }
   ASSERT_EQ(kernels[0].stats.iterations, kernels[1].stats.iterations);
-  double max_diff = 0;
-  int64_t sign = 0, inside = 0;
-  for (size_t n = 0; n < kernels[0].values.size(); ++n) {
-    const double a = kernels[0].values[n], b = kernels[1].values[n];
-    max_diff = std::max(max_diff, std::abs(a - b));
-    sign += (a <= 0) != (b <= 0);
-    inside += a <= 0;
-  }
-  EXPECT_GT(inside, 0);
-  EXPECT_EQ(sign, 0);
-  EXPECT_LT(max_diff, 1e-5);
+  const KernelDifference d = Compare(kernels[0], kernels[1]);
+  EXPECT_GT(d.inside, 0);
+  EXPECT_EQ(d.sign, 0);
+  EXPECT_LT(d.max_abs, 1e-5);
 }
 
-// Converged on a small grid of the paper's box: the fast scheme's local solves (LOCAL_SOLVE,
-// the default) and its local steps (LOCAL_CFL) reach the reference scheme's fixed point of
+// Converged on a small grid of the paper's box: the fast scheme's local solves (LOCAL_SOLVE)
+// and its local steps (LOCAL_CFL, the default) reach the reference scheme's fixed point of
 // eq. (9) (Jacobi, LOCAL_CFL steps), the local solves in fewer sweeps. The aircraft's split
 // min-max (four groups, controls in three) is what the local solves' pieces come from.
 TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
-  RegisterAircraftModels();
-  auto spec = ExampleSpec("reduced_aircraft_paper.json");
+  auto spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();
-  const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
-  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
   spec->mutable_solver()->set_tolerance(1e-5);
   std::vector<Kernel> kernels;
   for (auto [scheme, step] :
@@ -185,19 +200,13 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
     kernels.push_back(*std::move(kernel));
   }
   for (int k = 1; k < 3; ++k) {
-    double max_diff = 0;
-    int64_t sign = 0;
-    for (size_t n = 0; n < kernels[0].values.size(); ++n) {
-      const double a = kernels[0].values[n], b = kernels[k].values[n];
-      max_diff = std::max(max_diff, std::abs(a - b));
-      sign += (a <= 0) != (b <= 0);
-    }
-    EXPECT_EQ(sign, 0) << k;
+    const KernelDifference d = Compare(kernels[0], kernels[k]);
+    EXPECT_EQ(d.sign, 0) << k;
     // All three stop at the tolerance, not at the fixed point: within the distance left.
-    EXPECT_LT(max_diff, 5e-3) << k;
+    EXPECT_LT(d.max_abs, 5e-3) << k;
     std::cerr << "reference " << kernels[0].stats.iterations << " sweeps; fast "
               << kernels[k].stats.time_step << " " << kernels[k].stats.iterations << ", max |dV| "
-              << max_diff << "\n";
+              << d.max_abs << "\n";
   }
   EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
 }
