@@ -11,6 +11,7 @@ add_library(viab_solver
   reference_scheme.cc
   fast_scheme.cc
   solver.cc
+  acceleration.cc
   kernel.cc
   kernel_io.cc
   slice.cc

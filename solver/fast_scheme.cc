@@ -30,6 +30,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "solver/acceleration.h"
 #include "solver/aligned_buffer.h"
 #include "solver/finite_differences.h"
 #include "solver/scheme.h"
@@ -76,6 +77,12 @@ class FastScheme : public Scheme {
   }
   void WriteLayer(int k, const float* in) override {
     ForLayer(k, [&](int64_t node, int64_t i) { v_[kLanes + node] = in[i]; });
+  }
+  absl::Span<float> mutable_state() override {
+    return absl::Span<float>(v_.data() + kLanes, static_cast<size_t>(lines_ * line_len_));
+  }
+  uint64_t order_period() const override {
+    return p_.settings.tail_extrapolation ? 2 : uint64_t{2} << std::max(n_ - 2, 0);
   }
 
  private:
@@ -186,12 +193,15 @@ class FastScheme : public Scheme {
   // Sweep orders: the outer axes inside a slab each run forwards or backwards, a pattern
   // of bits per sweep (SweepPattern). Gauss-Seidel carries information along the sweep
   // direction within one sweep, and the dynamics carry it along every axis both ways, so
-  // the orders cycle through every pattern (each followed by its mirror image).
+  // the orders cycle through every pattern (each followed by its mirror image). Under tail
+  // extrapolation only all-forward and all-backward alternate: its windows must each apply
+  // the same map, and windows of a whole 2^(n-1)-sweep cycle jump too seldom (the shorter
+  // order costs 2 % more plain sweeps, the jumps save half of them; performance.md).
   uint64_t sweeps_done_ = 0;
   uint64_t SweepPattern(uint64_t sweep) const {
     const int axes = std::max(n_ - 2, 0);
     const uint64_t all = axes >= 63 ? ~uint64_t{0} : (uint64_t{1} << axes) - 1;
-    const uint64_t g = (sweep / 2) & all;
+    const uint64_t g = p_.settings.tail_extrapolation ? 0 : (sweep / 2) & all;
     return sweep % 2 == 0 ? g : ~g & all;
   }
   std::string description_;
@@ -425,8 +435,11 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   local_solve_ = p_.settings.time_step == TimeStepKind::kLocalSolve;
   slope_column_ = 1 + plan_.columns;
   row_floats_ = (1 + plan_.columns + (local_solve_ ? pieces_ : 0)) * line_len_;
+  // V (twice for the horizon's Jacobi steps), and the solve loop's tail extrapolation.
   const uint64_t value_bytes =
-      static_cast<uint64_t>(lines_) * line_len_ * 4 * (p_.settings.horizon > 0 ? 2 : 1);
+      static_cast<uint64_t>(lines_) * line_len_ *
+      (4 * (p_.settings.horizon > 0 ? 2 : 1) +
+       (p_.settings.tail_extrapolation ? TailExtrapolation::kBytesPerNode : 0));
   const uint64_t table_bytes = static_cast<uint64_t>(reduced_lines_) * row_floats_ * 4;
   tabulated_ = value_bytes + table_bytes <= p_.settings.memory_budget_bytes;
 

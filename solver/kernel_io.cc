@@ -294,6 +294,11 @@ bool WriteFile(const Kernel& k, const std::string& path) {
          WriteStringAttr(st.get(), "time_step", s.time_step) &&
          WriteStringAttr(st.get(), "description", s.description) &&
          WriteStringAttr(st.get(), "stop_reason", s.stop_reason) &&
+         WriteStringAttr(st.get(), "acceleration", s.acceleration) &&
+         WriteScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64,
+                                   s.extrapolation_jumps) &&
+         WriteScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64,
+                                   s.extrapolation_undone) &&
          WriteScalarAttr<int32_t>(st.get(), "threads", H5T_NATIVE_INT32, s.threads) &&
          WriteScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64, s.iterations) &&
          WriteScalarAttr<double>(st.get(), "setup_seconds", H5T_NATIVE_DOUBLE, s.setup_seconds) &&
@@ -558,6 +563,16 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   VIAB_ASSIGN(iterations, ReadScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64));
   s.threads = threads;
   s.iterations = iterations;
+  // Files written before tail extrapolation existed have no account of it.
+  if (H5Aexists(st.get(), "acceleration") > 0) {
+    VIAB_ASSIGN(acceleration, ReadStringAttr(st.get(), "acceleration"));
+    VIAB_ASSIGN(jumps, ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
+    VIAB_ASSIGN(undone,
+                ReadScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64));
+    s.acceleration = acceleration;
+    s.extrapolation_jumps = jumps;
+    s.extrapolation_undone = undone;
+  }
   struct D {
     const char* name;
     double* out;

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "google/protobuf/util/json_util.h"
+#include "solver/acceleration.h"
 #include "solver/units.h"
 
 namespace viab {
@@ -134,6 +135,9 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
   uint64_t per_node = reference ? 24 : 4;
   if (!reference && problem.model_constraint) per_node += 4;
   if (!reference && problem.settings.horizon > 0) per_node += 4;
+  if (!reference && problem.settings.tail_extrapolation) {
+    per_node += TailExtrapolation::kBytesPerNode;
+  }
   return n * per_node;
 }
 
@@ -273,6 +277,14 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (s.horizon > 0 && s.time_step == TimeStepKind::kLocalCfl) {
     s.time_step = TimeStepKind::kGlobalCfl;
   }
+  if (o.acceleration() == viab::v1::TAIL_EXTRAPOLATION && s.horizon > 0) {
+    return InvalidArgumentError(
+        "solver.acceleration: TAIL_EXTRAPOLATION cannot be used with horizon_s (a finite "
+        "horizon's iterates are the game's values at each time, not a tail to skip)");
+  }
+  // Unspecified: on wherever it applies (the reference scheme stays eq. (9) literally).
+  s.tail_extrapolation = o.acceleration() != viab::v1::NO_ACCELERATION && s.horizon == 0 &&
+                         s.scheme == SchemeKind::kFast;
   if (o.memory_budget_mib() > 0) s.memory_budget_bytes = o.memory_budget_mib() << 20;
   if (o.threads() > 1024) return InvalidArgumentError("solver.threads: at most 1024");
   s.threads = static_cast<int>(o.threads());

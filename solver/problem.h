@@ -44,6 +44,8 @@ struct SolverSettings {
   double horizon = 0.0;
   uint64_t memory_budget_bytes = uint64_t{4096} << 20;
   int threads = 0;
+  // Tail extrapolation (solver/acceleration.h) between the fast scheme's sweeps.
+  bool tail_extrapolation = false;
 
   // The tolerance as a rate |dV/dt|, the quantity actually compared.
   double tolerance_rate() const { return tolerance / kToleranceReferenceStep; }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/types/span.h"
 #include "solver/problem.h"
 
 namespace viab {
@@ -38,6 +39,11 @@ class Scheme {
   // Cheap next to a sweep; never called in a single-process solve.
   virtual void ReadLayer(int k, float* out) const = 0;
   virtual void WriteLayer(int k, const float* in) = 0;
+  // The iterate itself, in the scheme's internal order, for drivers that act on every node
+  // alike (solver/acceleration.h); empty where the scheme does not expose it.
+  virtual absl::Span<float> mutable_state() { return {}; }
+  // Sweeps after which the sweep order repeats (Gauss-Seidel orders cycle).
+  virtual uint64_t order_period() const { return 1; }
 };
 
 // initial: a previous iterate to continue from (a checkpoint), else V_0 = g.

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "solver/acceleration.h"
 #include "solver/scheme.h"
 
 namespace viab {
@@ -135,6 +136,13 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
   const Clock::time_point sweeps_start = Clock::now();
   Clock::time_point last_checkpoint = Clock::now();
   const double to_paper = kToleranceReferenceStep;
+  const bool accelerate =
+      set.tail_extrapolation && horizon_steps == 0 && !scheme.mutable_state().empty();
+  TailExtrapolation extrapolation(scheme.order_period(), scheme.threads());
+  const GlobalReduce identity = [](double x) { return x; };
+  const uint64_t jumps_before = stats.extrapolation_jumps;
+  const uint64_t undone_before = stats.extrapolation_undone;
+  if (accelerate) stats.acceleration = "tail_extrapolation";
   while (true) {
     if (horizon_steps > 0 && stats.iterations >= horizon_steps) {
       stats.stop_reason = "horizon";
@@ -147,13 +155,22 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
     stats.kernel_fraction = sweep.kernel_nodes / total;
     stats.residual_history.push_back(stats.residual);
     stats.kernel_history.push_back(sweep.kernel_nodes);
+    // A jump (or its undo) replaces the iterate the residual was measured on, and a jump
+    // still being checked is no result: neither may stop the solve as converged.
+    const bool moved =
+        accelerate && extrapolation.AfterSweep(stats.iterations - first_iteration,
+                                               scheme.mutable_state(), sweep.kernel_nodes,
+                                               identity, identity);
+    const bool settled = !moved && !extrapolation.unverified();
+    stats.extrapolation_jumps = jumps_before + extrapolation.stats().jumps;
+    stats.extrapolation_undone = undone_before + extrapolation.stats().undone;
 
     const double elapsed = Seconds(sweeps_start);
     const uint64_t done = stats.iterations - first_iteration;
     if (control.on_progress) {
       control.on_progress(SweepProgress(set, stats, horizon_steps, setup, elapsed, done));
     }
-    if (horizon_steps == 0 && sweep.residual_rate <= set.tolerance_rate()) {
+    if (horizon_steps == 0 && settled && sweep.residual_rate <= set.tolerance_rate()) {
       stats.stop_reason = "converged";
       break;
     }
@@ -169,7 +186,7 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
       stats.stop_reason = "interrupted";
       break;
     }
-    if (control.on_checkpoint && control.checkpoint_seconds > 0 &&
+    if (control.on_checkpoint && control.checkpoint_seconds > 0 && settled &&
         Seconds(last_checkpoint) >= control.checkpoint_seconds) {
       SolveStats partial = stats;
       partial.wall_seconds = previous_wall + Seconds(start);
@@ -178,6 +195,7 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
       last_checkpoint = Clock::now();
     }
   }
+  if (accelerate) extrapolation.UndoUnverified(scheme.mutable_state());
   stats.wall_seconds = previous_wall + Seconds(start);
   const bool complete = stats.stop_reason != "interrupted";
   return KernelFromValues(problem, scheme.Values(), std::move(stats), complete);

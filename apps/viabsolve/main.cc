@@ -84,6 +84,11 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
   }
   std::fprintf(out, "solver     %s, time step %s (delta %.3g .. %.3g s), %d threads\n",
                s.scheme.c_str(), s.time_step.c_str(), s.delta_min, s.delta_max, s.threads);
+  if (s.acceleration != "none") {
+    std::fprintf(out, "accelerate %s: %llu jumps kept, %llu undone\n", s.acceleration.c_str(),
+                 static_cast<unsigned long long>(s.extrapolation_jumps),
+                 static_cast<unsigned long long>(s.extrapolation_undone));
+  }
   if (s.horizon > 0) {
     std::fprintf(out, "stopped    %s after %llu steps of %.4g s = %g s\n", s.stop_reason.c_str(),
                  static_cast<unsigned long long>(s.iterations), s.delta_min, s.horizon);

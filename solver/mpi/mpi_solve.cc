@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "solver/acceleration.h"
 #include "solver/scheme.h"
 #include "solver/sets.h"
 
@@ -247,6 +248,16 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
   const uint64_t first_iteration = stats.iterations;
   const Clock::time_point sweeps_start = Clock::now();
   Clock::time_point last_checkpoint = Clock::now();
+  // Every rank sees the same global figures, so every rank jumps (or undoes) alike, on its
+  // ghost layers too: they stay equal to the neighbours' owned layers without an exchange.
+  const bool accelerate =
+      set.tail_extrapolation && horizon_steps == 0 && !scheme.mutable_state().empty();
+  TailExtrapolation extrapolation(scheme.order_period(), scheme.threads());
+  const GlobalReduce global_min = [](double x) { return AllreduceDouble(x, MPI_MIN); };
+  const GlobalReduce global_max = [](double x) { return AllreduceDouble(x, MPI_MAX); };
+  const uint64_t jumps_before = stats.extrapolation_jumps;
+  const uint64_t undone_before = stats.extrapolation_undone;
+  if (accelerate) stats.acceleration = "tail_extrapolation";
   while (true) {
     if (horizon_steps > 0 && stats.iterations >= horizon_steps) {
       stats.stop_reason = "horizon";
@@ -274,12 +285,20 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
     stats.kernel_fraction = counts[0] / total;
     stats.residual_history.push_back(stats.residual);
     stats.kernel_history.push_back(counts[0]);
+    // As in Solve: no convergence on an iterate a jump replaced or has not been checked.
+    const bool moved =
+        accelerate && extrapolation.AfterSweep(stats.iterations - first_iteration,
+                                               scheme.mutable_state(), counts[0], global_min,
+                                               global_max);
+    const bool settled = !moved && !extrapolation.unverified();
+    stats.extrapolation_jumps = jumps_before + extrapolation.stats().jumps;
+    stats.extrapolation_undone = undone_before + extrapolation.stats().undone;
 
     const uint64_t done = stats.iterations - first_iteration;
     if (rank == 0 && control.on_progress) {
       control.on_progress(SweepProgress(set, stats, horizon_steps, setup, elapsed, done));
     }
-    if (horizon_steps == 0 && residual_rate <= set.tolerance_rate()) {
+    if (horizon_steps == 0 && settled && residual_rate <= set.tolerance_rate()) {
       stats.stop_reason = "converged";
       break;
     }
@@ -295,7 +314,7 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
       stats.stop_reason = "interrupted";
       break;
     }
-    if (flags[3] > 0) {
+    if (flags[3] > 0 && settled) {
       std::vector<float> all = gather();
       if (rank == 0) {
         SolveStats partial = stats;
@@ -306,6 +325,7 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
       last_checkpoint = Clock::now();
     }
   }
+  if (accelerate) extrapolation.UndoUnverified(scheme.mutable_state());
   std::vector<float> all = gather();
   MPI_Type_free(&layer_type);
   if (rank != 0) return std::optional<Kernel>();
