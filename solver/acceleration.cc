@@ -52,7 +52,7 @@ bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t 
 
   if (verifying_) {
     // The jump's check: every node that rose before it rises on, as the linear regime says.
-    const float expect = static_cast<float>(kCheckSlack * jump_rho_ * (1.0 - kTheta));
+    const float expect = static_cast<float>(kCheckSlack * jump_rho_ * (1.0 - jump_theta_));
     int64_t stopped = 0;
 #pragma omp parallel for num_threads(threads_) reduction(+ : stopped)
     for (int64_t i = 0; i < n; ++i) {
@@ -63,16 +63,25 @@ bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t 
     }
     verifying_ = false;
     if (global_max(static_cast<double>(stopped)) > 0) {
+      // Back to the exact pre-jump iterate; its window's rise (rise_) is still the last
+      // one measured, so the next ratio needs one window.
       std::memcpy(v.data(), before_jump_.data(), sizeof(float) * n);
       ++stats_.undone;
-      enabled_ = false;
-      start_ = {};
-      rise_ = {};
-      before_jump_ = {};
+      theta_ *= 0.5;
+      if (stats_.undone >= kMaxUndone) {
+        enabled_ = false;
+        start_ = {};
+        rise_ = {};
+        before_jump_ = {};
+        return true;
+      }
+      start_.assign(v.begin(), v.end());
+      windows_ = 1;
+      kernel_changed_ = false;
       return true;
     }
     ++stats_.jumps;
-    stats_.rise_windows += jump_rho_ * kTheta / (1.0 - jump_rho_);
+    stats_.rise_windows += jump_rho_ * jump_theta_ / (1.0 - jump_rho_);
     windows_ = 1;  // the check window's rise is the next ratio's denominator
   }
 
@@ -86,7 +95,7 @@ bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t 
     }
     rho = global_min(rho);
   }
-  double factor = rho > 0 && rho < 1 ? kTheta * rho / (1.0 - rho) : 0.0;
+  double factor = rho > 0 && rho < 1 ? theta_ * rho / (1.0 - rho) : 0.0;
   const bool jump = windows_ >= 2 && !kernel_changed_ && !kernel_changed_before_ &&
                     factor >= kMinFactor && factor <= kMaxFactor;
   if (!jump) factor = 0;
@@ -110,6 +119,7 @@ bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t 
   if (jump) {
     verifying_ = true;
     jump_rho_ = rho;
+    jump_theta_ = theta_;
     windows_ = 0;
   }
   return jump;

@@ -18,8 +18,8 @@
 // next window: in the linear regime every node that rose keeps rising by at least
 // rho (1 - theta) times its previous rise. A node that stopped (it was pushed past its own
 // fixed point, where the scheme, which only rises, would leave it) fails the check: the
-// iterate is put back to the exact pre-jump one and extrapolation is switched off for the
-// rest of the solve. No jump is taken while the kernel's node count still changes.
+// iterate is put back to the exact pre-jump one, and later jumps take half the fraction
+// (none after three undos). No jump is taken while the kernel's node count still changes.
 #ifndef VIAB_SOLVER_ACCELERATION_H_
 #define VIAB_SOLVER_ACCELERATION_H_
 
@@ -45,8 +45,12 @@ class TailExtrapolation {
   // The fraction of the bound a jump takes.
   static constexpr double kTheta = 0.9;
   // A check passes at a node that rose by at least this fraction of the linear regime's
-  // minimum rho (1 - theta) D.
-  static constexpr double kCheckSlack = 0.5;
+  // minimum rho (1 - theta) D. Not more: on 20x20x8^5 nodes that kept rising steadily rose
+  // by 47 % of that minimum after a jump (the map is only nearly linear); a node pushed
+  // past its own fixed point stops.
+  static constexpr double kCheckSlack = 0.1;
+  // After an undo the next jumps take half the fraction; after this many, none.
+  static constexpr uint64_t kMaxUndone = 3;
 
   // Sweeps per window, at least: a jump needs two windows (one to check the last jump, one
   // for the next ratio), and short windows jump often, but each window end costs passes
@@ -84,7 +88,8 @@ class TailExtrapolation {
   int threads_;
   bool enabled_ = true;
   bool verifying_ = false;  // the window after a jump
-  double jump_rho_ = 0;
+  double theta_ = kTheta;
+  double jump_rho_ = 0, jump_theta_ = 0;
   std::vector<float> start_, rise_, before_jump_;
   double rise_max_ = 0;
   int windows_ = 0;  // windows measured since the last jump (or the start)

@@ -79,7 +79,8 @@ TEST(TailExtrapolationTest, JumpsStayBelowTheFixedPointOfALinearMap) {
 
 // Each node rises towards w geometrically but stops at s < w: the tail points beyond the
 // fixed point s. A jump there leaves nodes above s, where they stop rising; the check sees
-// it and puts the exact pre-jump iterate back, and extrapolation stays off.
+// it and puts the exact pre-jump iterate back. Retries with half the fraction fail alike
+// here, and after kMaxUndone undos extrapolation stays off.
 TEST(TailExtrapolationTest, AJumpPastTheFixedPointIsUndone) {
   const int n = 64;
   const float w = 1.0f, s = 0.6f;
@@ -89,27 +90,26 @@ TEST(TailExtrapolationTest, AJumpPastTheFixedPointIsUndone) {
     }
   };
   TailExtrapolation extrapolation(/*order_period=*/1, /*threads=*/1);
-  std::vector<float> v(n), before;
+  std::vector<float> v(n);
   for (int i = 0; i < n; ++i) v[i] = 0.01f * static_cast<float>(i % 7);
-  bool undone = false;
-  for (int it = 1; it <= 2000 && !undone; ++it) {
-    before = v;
+  std::vector<float> jumped_from;
+  int it = 1;
+  for (; it <= 5000 && extrapolation.stats().undone < TailExtrapolation::kMaxUndone; ++it) {
     step(v);
     const std::vector<float> swept = v;
-    const uint64_t jumps_before = extrapolation.stats().jumps;
     const bool was_verifying = extrapolation.unverified();
+    const uint64_t undone_before = extrapolation.stats().undone;
     const bool moved = extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, kSame, kSame);
-    if (moved && was_verifying) {
-      // The undo: not a plain iterate of this step, the one the jump started from.
-      undone = true;
-      EXPECT_EQ(extrapolation.stats().undone, 1u);
-      EXPECT_EQ(extrapolation.stats().jumps, jumps_before);
-      for (int i = 0; i < n; ++i) EXPECT_LE(v[i], s) << i;
+    if (moved && !was_verifying) jumped_from = swept;  // a jump
+    if (extrapolation.stats().undone > undone_before) {
+      ASSERT_TRUE(moved);
+      EXPECT_EQ(v, jumped_from) << "the undo restores the exact pre-jump iterate";
     }
   }
-  ASSERT_TRUE(undone) << "no jump was undone";
+  ASSERT_EQ(extrapolation.stats().undone, TailExtrapolation::kMaxUndone) << "no jump was undone";
+  EXPECT_EQ(extrapolation.stats().jumps, 0u);
   // Off from now on: the map runs plainly to its fixed point.
-  for (int it = 2001; it <= 6000; ++it) {
+  for (int k = 0; k < 4000; ++k, ++it) {
     step(v);
     EXPECT_FALSE(extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, kSame, kSame));
   }

@@ -103,6 +103,10 @@ TEST(KernelFileTest, RoundTripKeepsEverything) {
   EXPECT_EQ(r->stats.residual_history, k->stats.residual_history);
   EXPECT_EQ(r->stats.kernel_history, k->stats.kernel_history);
   EXPECT_EQ(r->stats.stop_reason, "converged");
+  EXPECT_EQ(r->stats.acceleration, "tail_extrapolation");
+  EXPECT_EQ(r->stats.extrapolation_jumps, k->stats.extrapolation_jumps);
+  EXPECT_GT(r->stats.extrapolation_jumps, 0u);
+  EXPECT_EQ(r->stats.extrapolation_undone, k->stats.extrapolation_undone);
   EXPECT_EQ(r->spec_json, k->spec_json);
   // Only the kernel is left in the directory: the temporary file was renamed.
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);

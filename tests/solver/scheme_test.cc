@@ -93,13 +93,16 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
                    {"values": [-0.3, 0.3]}],
       "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [-0.5, 0.5]},
                        {"values": [0.05]}],
-      "solver": {"scheme": "$0", "time_step": "$1", "tolerance": 1e-7}})";
-  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL")));
+      "solver": {"scheme": "$0", "time_step": "$1", "tolerance": 1e-7, "acceleration": "$2"}})";
+  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL", "ACCELERATION_UNSPECIFIED")));
   ASSERT_EQ(ref.stats.stop_reason, "converged");
-  uint64_t sweeps[2] = {0, 0};
-  for (int k = 0; k < 2; ++k) {
-    const char* step = k == 0 ? "LOCAL_CFL" : "LOCAL_SOLVE";
-    Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST", step)));
+  // Plain LOCAL_CFL, then (the default) with tail extrapolation, LOCAL_CFL and LOCAL_SOLVE.
+  uint64_t sweeps[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    const char* step = k < 2 ? "LOCAL_CFL" : "LOCAL_SOLVE";
+    const char* acceleration = k == 0 ? "NO_ACCELERATION" : "TAIL_EXTRAPOLATION";
+    Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST", step, acceleration)));
+    EXPECT_EQ(fast.stats.extrapolation_undone, 0u) << step;
     ASSERT_EQ(fast.stats.stop_reason, "converged") << step;
     int64_t sign = 0, inside = 0;
     double max_diff = 0;
@@ -114,10 +117,42 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
     EXPECT_LT(max_diff, 1e-3) << step;
     sweeps[k] = fast.stats.iterations;
     std::cerr << "reference " << ref.stats.iterations << " sweeps, fast " << step << " "
-              << fast.stats.iterations << ", kernel " << inside << " of " << ref.values.size()
-              << ", max |dV| " << max_diff << "\n";
+              << acceleration << " " << fast.stats.iterations << " (" << fast.stats.extrapolation_jumps
+              << " jumps), kernel " << inside << " of " << ref.values.size() << ", max |dV| "
+              << max_diff << "\n";
   }
   EXPECT_LT(sweeps[1], sweeps[0]);
+  EXPECT_LT(sweeps[2], sweeps[0]);
+}
+
+// The double integrator of examples/double_integrator.json, converged with and without tail
+// extrapolation: the same kernel at every node, V within the distance the tolerance leaves,
+// in a fraction of the sweeps, and no jump undone.
+TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
+  Kernel plain = MustSolve(MustBuild(
+      DoubleIntegratorJson(101, 1.0, 0.5, "FAST", ", \"acceleration\": \"NO_ACCELERATION\"")));
+  Kernel fast = MustSolve(MustBuild(DoubleIntegratorJson(101)));
+  ASSERT_EQ(plain.stats.stop_reason, "converged");
+  ASSERT_EQ(fast.stats.stop_reason, "converged");
+  EXPECT_EQ(plain.stats.acceleration, "none");
+  EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
+  EXPECT_GT(fast.stats.extrapolation_jumps, 0u);
+  EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
+  int64_t sign = 0, inside = 0;
+  double max_diff = 0;
+  for (size_t n = 0; n < plain.values.size(); ++n) {
+    sign += (plain.values[n] <= 0) != (fast.values[n] <= 0);
+    inside += plain.values[n] <= 0;
+    max_diff = std::max(max_diff, std::abs(double(plain.values[n]) - fast.values[n]));
+  }
+  std::printf("double integrator 101 x 101: %llu sweeps plain, %llu with %llu jumps, max |dV| %g\n",
+              static_cast<unsigned long long>(plain.stats.iterations),
+              static_cast<unsigned long long>(fast.stats.iterations),
+              static_cast<unsigned long long>(fast.stats.extrapolation_jumps), max_diff);
+  EXPECT_GT(inside, 0);
+  EXPECT_EQ(sign, 0);
+  EXPECT_LT(max_diff, 2e-4);
+  EXPECT_LT(fast.stats.iterations * 4, plain.stats.iterations);
 }
 
 // Run to the same finite horizon (a fixed number of Jacobi steps of the same delta), the

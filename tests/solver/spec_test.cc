@@ -82,7 +82,28 @@ INSTANTIATE_TEST_SUITE_P(
                 "LOCAL_CFL cannot be used with horizon_s"},
         BadCase{"\"scheme\": \"FAST\"",
                 "\"scheme\": \"FAST\", \"horizon_s\": 1, \"time_step\": \"LOCAL_SOLVE\"",
-                "LOCAL_SOLVE cannot be used with horizon_s"}));
+                "LOCAL_SOLVE cannot be used with horizon_s"},
+        BadCase{"\"scheme\": \"FAST\"",
+                "\"scheme\": \"FAST\", \"horizon_s\": 1, \"acceleration\": \"TAIL_EXTRAPOLATION\"",
+                "TAIL_EXTRAPOLATION cannot be used with horizon_s"}));
+
+// Unspecified, tail extrapolation is on exactly where it applies: steady solves with the
+// fast scheme.
+TEST(SpecTest, TailExtrapolationIsTheDefaultForSteadyFastSolves) {
+  struct Case {
+    const char* scheme;
+    const char* extra;
+    bool on;
+  };
+  for (const Case& c : {Case{"FAST", "", true}, Case{"REFERENCE", "", false},
+                        Case{"FAST", ", \"horizon_s\": 1", false},
+                        Case{"FAST", ", \"acceleration\": \"NO_ACCELERATION\"", false},
+                        Case{"FAST", ", \"acceleration\": \"TAIL_EXTRAPOLATION\"", true},
+                        Case{"REFERENCE", ", \"acceleration\": \"TAIL_EXTRAPOLATION\"", false}}) {
+    Problem p = testing::MustBuild(testing::DoubleIntegratorJson(11, 1.0, 0.5, c.scheme, c.extra));
+    EXPECT_EQ(p.settings.tail_extrapolation, c.on) << c.scheme << c.extra;
+  }
+}
 
 TEST(SpecTest, GridOverTheMemoryBudgetIsResourceExhausted) {
   std::string json = testing::DoubleIntegratorJson(11);
