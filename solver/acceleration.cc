@@ -33,7 +33,7 @@ float TailExtrapolation::RiseFloor() const {
 }
 
 bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t kernel_nodes,
-                                   const GlobalReduce& global_min,
+                                   double value_bound, const GlobalReduce& global_min,
                                    const GlobalReduce& global_max) {
   if (!enabled_) return false;
   kernel_changed_ = kernel_changed_ || (last_kernel_ >= 0 && kernel_nodes != last_kernel_);
@@ -104,11 +104,15 @@ bool TailExtrapolation::AfterSweep(uint64_t sweep, absl::Span<float> v, int64_t 
     std::memcpy(before_jump_.data(), v.data(), sizeof(float) * n);
   }
   const float f = static_cast<float>(factor);
+  // The bound catches what the linear argument misses: on the paper's grid, where V* = 1
+  // everywhere, jumps without it left 0.8 % of the nodes up to 3.3e-5 above 1, nodes
+  // whose rises were too small for the check to see them stop.
+  const float bound = static_cast<float>(std::min(value_bound, 3.0e38));
   double rise_max = 0;
 #pragma omp parallel for num_threads(threads_) reduction(max : rise_max)
   for (int64_t i = 0; i < n; ++i) {
     const float d = v[i] - start_[i];
-    v[i] += f * d;
+    v[i] = std::min(v[i] + f * d, std::max(bound, v[i]));
     start_[i] = v[i];
     rise_[i] = d;
     rise_max = std::max(rise_max, static_cast<double>(d));

@@ -66,8 +66,10 @@ class TailExtrapolation {
   // with its order cycle) and, in a distributed solve, after the ghost exchange. `state`
   // is the scheme's iterate; kernel_nodes the sweep's (global) kernel count. Returns true
   // when it changed the iterate (a jump or an undo).
+  // value_bound: Scheme::value_bound(), which no jump passes (V* does not).
   bool AfterSweep(uint64_t sweep, absl::Span<float> state, int64_t kernel_nodes,
-                  const GlobalReduce& global_min, const GlobalReduce& global_max);
+                  double value_bound, const GlobalReduce& global_min,
+                  const GlobalReduce& global_max);
 
   // A jump taken and not yet checked: the iterate is not known to be below V*, so it is
   // neither a result nor a checkpoint.

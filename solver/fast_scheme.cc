@@ -81,6 +81,7 @@ class FastScheme : public Scheme {
   absl::Span<float> mutable_state() override {
     return absl::Span<float>(v_.data() + kLanes, static_cast<size_t>(lines_ * line_len_));
   }
+  double value_bound() const override { return value_bound_; }
   uint64_t order_period() const override {
     return p_.settings.tail_extrapolation ? 2 : uint64_t{2} << std::max(n_ - 2, 0);
   }
@@ -189,6 +190,7 @@ class FastScheme : public Scheme {
   int64_t lines_per_slab_ = 1;
   mutable std::vector<Scratch> scratch_;
   double min_delta_ = 0, max_delta_ = 0;
+  double value_bound_ = 0;
   uint64_t horizon_steps_ = 0;
   // Sweep orders: the outer axes inside a slab each run forwards or backwards, a pattern
   // of bits per sweep (SweepPattern). Gauss-Seidel carries information along the sweep
@@ -529,6 +531,8 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   const std::vector<double> exit = ExitValues(grid, g_max);
   exit_.assign(n_, 0);
   for (int a = 0; a < n_; ++a) exit_[a] = static_cast<float>(exit[perm_[a]]);
+  value_bound_ = g_max;
+  for (double e : exit) value_bound_ = std::max(value_bound_, e);
 
   // Colour the planes along the slab axis so that concurrent planes never neighbour.
   phases_.clear();

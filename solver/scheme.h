@@ -4,6 +4,7 @@
 #define VIAB_SOLVER_SCHEME_H_
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,9 @@ class Scheme {
   virtual absl::Span<float> mutable_state() { return {}; }
   // Sweeps after which the sweep order repeats (Gauss-Seidel orders cycle).
   virtual uint64_t order_period() const { return 1; }
+  // A bound no iterate and no fixed point exceeds: the largest of g and the ghost values
+  // (each update is a convex combination of neighbours, ghosts and g).
+  virtual double value_bound() const { return std::numeric_limits<double>::infinity(); }
 };
 
 // initial: a previous iterate to continue from (a checkpoint), else V_0 = g.

@@ -160,7 +160,7 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
     const bool moved =
         accelerate && extrapolation.AfterSweep(stats.iterations - first_iteration,
                                                scheme.mutable_state(), sweep.kernel_nodes,
-                                               identity, identity);
+                                               scheme.value_bound(), identity, identity);
     const bool settled = !moved && !extrapolation.unverified();
     stats.extrapolation_jumps = jumps_before + extrapolation.stats().jumps;
     stats.extrapolation_undone = undone_before + extrapolation.stats().undone;

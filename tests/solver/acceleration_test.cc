@@ -60,7 +60,7 @@ TEST(TailExtrapolationTest, JumpsStayBelowTheFixedPointOfALinearMap) {
     }
     if (accelerated_steps < 0) {
       v = walk.Step(v);
-      const bool moved = extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, kSame, kSame);
+      const bool moved = extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, 1e30, kSame, kSame);
       for (int i = 0; i < walk.n; ++i) {
         ASSERT_LE(v[i], walk.exact[i] + 1e-6) << "node " << i << " after step " << it;
       }
@@ -99,7 +99,7 @@ TEST(TailExtrapolationTest, AJumpPastTheFixedPointIsUndone) {
     const std::vector<float> swept = v;
     const bool was_verifying = extrapolation.unverified();
     const uint64_t undone_before = extrapolation.stats().undone;
-    const bool moved = extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, kSame, kSame);
+    const bool moved = extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, 1e30, kSame, kSame);
     if (moved && !was_verifying) jumped_from = swept;  // a jump
     if (extrapolation.stats().undone > undone_before) {
       ASSERT_TRUE(moved);
@@ -111,7 +111,7 @@ TEST(TailExtrapolationTest, AJumpPastTheFixedPointIsUndone) {
   // Off from now on: the map runs plainly to its fixed point.
   for (int k = 0; k < 4000; ++k, ++it) {
     step(v);
-    EXPECT_FALSE(extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, kSame, kSame));
+    EXPECT_FALSE(extrapolation.AfterSweep(it, absl::MakeSpan(v), 0, 1e30, kSame, kSame));
   }
   for (float x : v) EXPECT_NEAR(x, s, 1e-6);
 }
@@ -123,7 +123,7 @@ TEST(TailExtrapolationTest, NoJumpWhileTheKernelChanges) {
   for (int it = 1; it <= 4000; ++it) {
     v = walk.Step(v);
     // A kernel count that changes every sweep, as while nodes still leave the kernel.
-    EXPECT_FALSE(extrapolation.AfterSweep(it, absl::MakeSpan(v), it, kSame, kSame));
+    EXPECT_FALSE(extrapolation.AfterSweep(it, absl::MakeSpan(v), it, 1e30, kSame, kSame));
   }
   EXPECT_EQ(extrapolation.stats().jumps, 0u);
 }
