@@ -132,6 +132,11 @@ void PrintInfo(const v1::KernelInfo& k) {
               s.scheme().c_str(), s.time_step().c_str(),
               static_cast<unsigned long long>(s.iterations()), s.stop_reason().c_str(),
               s.residual());
+  if (!s.acceleration().empty() && s.acceleration() != "none") {
+    std::printf("accelerate %s: %llu jumps kept, %llu undone\n", s.acceleration().c_str(),
+                static_cast<unsigned long long>(s.extrapolation_jumps()),
+                static_cast<unsigned long long>(s.extrapolation_undone()));
+  }
   std::printf("kernel     %.3f%% of the grid, V in [%.4g, %.4g], %.2f s wall\n",
               100 * s.kernel_fraction(), k.value_min(), k.value_max(), s.wall_seconds());
 }

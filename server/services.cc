@@ -200,6 +200,9 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
   s->set_residual(k.stats.residual);
   s->set_kernel_nodes(k.stats.kernel_nodes);
   s->set_kernel_fraction(k.stats.kernel_fraction);
+  s->set_acceleration(k.stats.acceleration);
+  s->set_extrapolation_jumps(k.stats.extrapolation_jumps);
+  s->set_extrapolation_undone(k.stats.extrapolation_undone);
   info->set_complete(k.complete);
   info->set_nodes(k.grid.size());
   info->set_file_bytes(l.file_bytes);

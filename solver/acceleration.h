@@ -35,8 +35,8 @@ namespace viab {
 using GlobalReduce = std::function<double(double)>;
 
 struct ExtrapolationStats {
-  uint64_t jumps = 0;    // taken and kept
-  uint64_t undone = 0;   // taken, failed the check, put back
+  uint64_t jumps = 0;       // taken and kept
+  uint64_t undone = 0;      // taken, failed the check, put back
   double rise_windows = 0;  // sum of the kept jumps' factors (windows of rise skipped)
 };
 
@@ -67,9 +67,8 @@ class TailExtrapolation {
   // is the scheme's iterate; kernel_nodes the sweep's (global) kernel count. Returns true
   // when it changed the iterate (a jump or an undo).
   // value_bound: Scheme::value_bound(), which no jump passes (V* does not).
-  bool AfterSweep(uint64_t sweep, absl::Span<float> state, int64_t kernel_nodes,
-                  double value_bound, const GlobalReduce& global_min,
-                  const GlobalReduce& global_max);
+  bool AfterSweep(uint64_t sweep, absl::Span<float> state, int64_t kernel_nodes, double value_bound,
+                  const GlobalReduce& global_min, const GlobalReduce& global_max);
 
   // A jump taken and not yet checked: the iterate is not known to be below V*, so it is
   // neither a result nor a checkpoint.

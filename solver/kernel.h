@@ -18,9 +18,9 @@
 namespace viab {
 
 struct SolveStats {
-  std::string scheme;       // "fast" | "reference"
-  std::string time_step;    // "local_solve" | "local_cfl" | "global_cfl" | "fixed"
-  std::string description;  // the scheme's own account of its layout
+  std::string scheme;                 // "fast" | "reference"
+  std::string time_step;              // "local_solve" | "local_cfl" | "global_cfl" | "fixed"
+  std::string description;            // the scheme's own account of its layout
   std::string acceleration = "none";  // "none" | "tail_extrapolation"
   uint64_t extrapolation_jumps = 0;   // kept
   uint64_t extrapolation_undone = 0;  // failed their check, put back

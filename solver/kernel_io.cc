@@ -566,7 +566,8 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   // Files written before tail extrapolation existed have no account of it.
   if (H5Aexists(st.get(), "acceleration") > 0) {
     VIAB_ASSIGN(acceleration, ReadStringAttr(st.get(), "acceleration"));
-    VIAB_ASSIGN(jumps, ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
+    VIAB_ASSIGN(jumps,
+                ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
     VIAB_ASSIGN(undone,
                 ReadScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64));
     s.acceleration = acceleration;

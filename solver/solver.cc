@@ -158,9 +158,9 @@ absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control
     // A jump (or its undo) replaces the iterate the residual was measured on, and a jump
     // still being checked is no result: neither may stop the solve as converged.
     const bool moved =
-        accelerate && extrapolation.AfterSweep(stats.iterations - first_iteration,
-                                               scheme.mutable_state(), sweep.kernel_nodes,
-                                               scheme.value_bound(), identity, identity);
+        accelerate &&
+        extrapolation.AfterSweep(stats.iterations - first_iteration, scheme.mutable_state(),
+                                 sweep.kernel_nodes, scheme.value_bound(), identity, identity);
     const bool settled = !moved && !extrapolation.unverified();
     stats.extrapolation_jumps = jumps_before + extrapolation.stats().jumps;
     stats.extrapolation_undone = undone_before + extrapolation.stats().undone;

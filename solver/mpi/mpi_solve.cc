@@ -286,10 +286,9 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
     stats.residual_history.push_back(stats.residual);
     stats.kernel_history.push_back(counts[0]);
     // As in Solve: no convergence on an iterate a jump replaced or has not been checked.
-    const bool moved =
-        accelerate && extrapolation.AfterSweep(stats.iterations - first_iteration,
-                                               scheme.mutable_state(), counts[0],
-                                               scheme.value_bound(), global_min, global_max);
+    const bool moved = accelerate && extrapolation.AfterSweep(
+                                         stats.iterations - first_iteration, scheme.mutable_state(),
+                                         counts[0], scheme.value_bound(), global_min, global_max);
     const bool settled = !moved && !extrapolation.unverified();
     stats.extrapolation_jumps = jumps_before + extrapolation.stats().jumps;
     stats.extrapolation_undone = undone_before + extrapolation.stats().undone;

@@ -49,6 +49,16 @@ absl::StatusOr<v1::ProblemSpec> CoarsePaperSpec() {
   return spec;
 }
 
+// Builds and solves a spec; a failure is the calling test's.
+Kernel MustSolve(const v1::ProblemSpec& spec) {
+  absl::StatusOr<Problem> problem = BuildProblem(spec);
+  EXPECT_TRUE(problem.ok()) << problem.status();
+  if (!problem.ok()) return Kernel{};
+  absl::StatusOr<Kernel> kernel = Solve(*problem);
+  EXPECT_TRUE(kernel.ok()) << kernel.status();
+  return kernel.ok() ? *std::move(kernel) : Kernel{};
+}
+
 // Two kernels on one grid, node by node.
 struct KernelDifference {
   double max_abs = 0;  // max |V_a - V_b|
@@ -165,11 +175,7 @@ TEST(ReducedModelTest, FastAndReferenceAgreeAtAFiniteHorizon) {
   std::vector<Kernel> kernels;
   for (v1::Scheme scheme : {v1::REFERENCE, v1::FAST}) {
     spec->mutable_solver()->set_scheme(scheme);
-    auto problem = BuildProblem(*spec);
-    ASSERT_TRUE(problem.ok()) << problem.status();
-    auto kernel = Solve(*problem);
-    ASSERT_TRUE(kernel.ok()) << kernel.status();
-    kernels.push_back(*std::move(kernel));
+    kernels.push_back(MustSolve(*spec));
   }
   ASSERT_EQ(kernels[0].stats.iterations, kernels[1].stats.iterations);
   const KernelDifference d = Compare(kernels[0], kernels[1]);
@@ -192,12 +198,8 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
         std::pair{v1::FAST, v1::LOCAL_SOLVE}}) {
     spec->mutable_solver()->set_scheme(scheme);
     spec->mutable_solver()->set_time_step(step);
-    auto problem = BuildProblem(*spec);
-    ASSERT_TRUE(problem.ok()) << problem.status();
-    auto kernel = Solve(*problem);
-    ASSERT_TRUE(kernel.ok()) << kernel.status();
-    ASSERT_EQ(kernel->stats.stop_reason, "converged");
-    kernels.push_back(*std::move(kernel));
+    kernels.push_back(MustSolve(*spec));
+    ASSERT_EQ(kernels.back().stats.stop_reason, "converged");
   }
   for (int k = 1; k < 3; ++k) {
     const KernelDifference d = Compare(kernels[0], kernels[k]);
@@ -209,6 +211,37 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
               << d.max_abs << "\n";
   }
   EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
+}
+
+// The paper's box at 8x8x4x5x4x5x5 (the smallest grid of bench/scale.sh), converged with and
+// without tail extrapolation (the default): the same values within the distance the
+// tolerance leaves, in fewer sweeps, no jump undone, and none above the value bound (1:
+// the ghost value), which the fixed point of this empty kernel reaches everywhere.
+TEST(ReducedModelTest, TailExtrapolationKeepsTheKernel) {
+  auto spec = CoarsePaperSpec();
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  const int nodes[7] = {8, 8, 4, 5, 4, 5, 5};
+  for (int i = 0; i < 7; ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);
+  std::vector<Kernel> kernels;
+  for (v1::Acceleration a : {v1::NO_ACCELERATION, v1::ACCELERATION_UNSPECIFIED}) {
+    spec->mutable_solver()->set_acceleration(a);
+    kernels.push_back(MustSolve(*spec));
+    ASSERT_EQ(kernels.back().stats.stop_reason, "converged");
+  }
+  const Kernel &plain = kernels[0], &fast = kernels[1];
+  EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
+  EXPECT_GT(fast.stats.extrapolation_jumps, 0u);
+  EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
+  const KernelDifference d = Compare(plain, fast);
+  EXPECT_EQ(d.sign, 0);
+  EXPECT_LT(d.max_abs, 1e-3);
+  float vmax = -1;
+  for (float v : fast.values) vmax = std::max(vmax, v);
+  EXPECT_LE(vmax, 1.0f);
+  EXPECT_LT(fast.stats.iterations * 10, plain.stats.iterations * 7);
+  std::cerr << "plain " << plain.stats.iterations << " sweeps, extrapolated "
+            << fast.stats.iterations << " (" << fast.stats.extrapolation_jumps
+            << " jumps), max |dV| " << d.max_abs << ", max V " << vmax << "\n";
 }
 
 }  // namespace

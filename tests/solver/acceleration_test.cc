@@ -67,7 +67,8 @@ TEST(TailExtrapolationTest, JumpsStayBelowTheFixedPointOfALinearMap) {
       if (!moved && !extrapolation.unverified() && walk.Error(v) < 1e-2) accelerated_steps = it;
     }
   }
-  ASSERT_GT(plain_steps, 0) << "plain error " << walk.Error(plain) << ", accelerated " << walk.Error(v);
+  ASSERT_GT(plain_steps, 0) << "plain error " << walk.Error(plain) << ", accelerated "
+                            << walk.Error(v);
   ASSERT_GT(accelerated_steps, 0);
   EXPECT_GT(extrapolation.stats().jumps, 0u);
   EXPECT_EQ(extrapolation.stats().undone, 0u);

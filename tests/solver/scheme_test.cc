@@ -94,7 +94,8 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
       "disturbances": [{"lower": -0.3, "upper": 0.3, "count": 2}, {"values": [-0.5, 0.5]},
                        {"values": [0.05]}],
       "solver": {"scheme": "$0", "time_step": "$1", "tolerance": 1e-7, "acceleration": "$2"}})";
-  Kernel ref = MustSolve(MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL", "ACCELERATION_UNSPECIFIED")));
+  Kernel ref = MustSolve(
+      MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL", "ACCELERATION_UNSPECIFIED")));
   ASSERT_EQ(ref.stats.stop_reason, "converged");
   // Plain LOCAL_CFL, then (the default) with tail extrapolation, LOCAL_CFL and LOCAL_SOLVE.
   uint64_t sweeps[3] = {0, 0, 0};
@@ -117,9 +118,9 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
     EXPECT_LT(max_diff, 1e-3) << step;
     sweeps[k] = fast.stats.iterations;
     std::cerr << "reference " << ref.stats.iterations << " sweeps, fast " << step << " "
-              << acceleration << " " << fast.stats.iterations << " (" << fast.stats.extrapolation_jumps
-              << " jumps), kernel " << inside << " of " << ref.values.size() << ", max |dV| "
-              << max_diff << "\n";
+              << acceleration << " " << fast.stats.iterations << " ("
+              << fast.stats.extrapolation_jumps << " jumps), kernel " << inside << " of "
+              << ref.values.size() << ", max |dV| " << max_diff << "\n";
   }
   EXPECT_LT(sweeps[1], sweeps[0]);
   EXPECT_LT(sweeps[2], sweeps[0]);
@@ -127,7 +128,9 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
 
 // The double integrator of examples/double_integrator.json, converged with and without tail
 // extrapolation: the same kernel at every node, V within the distance the tolerance leaves,
-// in a fraction of the sweeps, and no jump undone.
+// nothing above the value bound, no jump undone. Its tail rises by ~100 ulps of V a window,
+// under what a ratio of rises is trusted at (solver/acceleration.cc), so it is not shorter:
+// the aircraft's is (ReducedModelTest.TailExtrapolationKeepsTheKernel).
 TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
   Kernel plain = MustSolve(MustBuild(
       DoubleIntegratorJson(101, 1.0, 0.5, "FAST", ", \"acceleration\": \"NO_ACCELERATION\"")));
@@ -136,7 +139,6 @@ TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
   ASSERT_EQ(fast.stats.stop_reason, "converged");
   EXPECT_EQ(plain.stats.acceleration, "none");
   EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
-  EXPECT_GT(fast.stats.extrapolation_jumps, 0u);
   EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
   int64_t sign = 0, inside = 0;
   double max_diff = 0;
@@ -152,7 +154,7 @@ TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
   EXPECT_GT(inside, 0);
   EXPECT_EQ(sign, 0);
   EXPECT_LT(max_diff, 2e-4);
-  EXPECT_LT(fast.stats.iterations * 4, plain.stats.iterations);
+  for (float v : fast.values) ASSERT_LE(v, 1.0f);
 }
 
 // Run to the same finite horizon (a fixed number of Jacobi steps of the same delta), the
