@@ -37,6 +37,22 @@ Misclassification Misclassified(const Kernel& k, double a_minus_b) {
   return {unsafe / total, conservative / total};
 }
 
+// Two kernels on one grid, node by node.
+struct Agreement {
+  int64_t sign = 0;     // nodes inside one kernel and not the other
+  int64_t inside = 0;   // nodes inside a
+  double max_diff = 0;  // max |V_a - V_b|
+};
+Agreement Compare(const Kernel& a, const Kernel& b) {
+  Agreement d;
+  for (size_t n = 0; n < a.values.size() && n < b.values.size(); ++n) {
+    d.sign += (a.values[n] <= 0) != (b.values[n] <= 0);
+    d.inside += a.values[n] <= 0;
+    d.max_diff = std::max(d.max_diff, std::abs(double(a.values[n]) - b.values[n]));
+  }
+  return d;
+}
+
 Kernel MustSolve(const Problem& p) {
   absl::StatusOr<Kernel> k = Solve(p);
   EXPECT_TRUE(k.ok()) << k.status();
@@ -105,13 +121,7 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
     Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST", step, acceleration)));
     EXPECT_EQ(fast.stats.extrapolation_undone, 0u) << step;
     ASSERT_EQ(fast.stats.stop_reason, "converged") << step;
-    int64_t sign = 0, inside = 0;
-    double max_diff = 0;
-    for (size_t n = 0; n < ref.values.size(); ++n) {
-      sign += (ref.values[n] <= 0) != (fast.values[n] <= 0);
-      inside += ref.values[n] <= 0;
-      max_diff = std::max(max_diff, std::abs(double(ref.values[n]) - fast.values[n]));
-    }
+    const auto [sign, inside, max_diff] = Compare(ref, fast);
     EXPECT_GT(inside, 0);
     EXPECT_LT(inside, static_cast<int64_t>(ref.values.size()));
     EXPECT_EQ(sign, 0) << step;
@@ -140,13 +150,7 @@ TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
   EXPECT_EQ(plain.stats.acceleration, "none");
   EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
   EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
-  int64_t sign = 0, inside = 0;
-  double max_diff = 0;
-  for (size_t n = 0; n < plain.values.size(); ++n) {
-    sign += (plain.values[n] <= 0) != (fast.values[n] <= 0);
-    inside += plain.values[n] <= 0;
-    max_diff = std::max(max_diff, std::abs(double(plain.values[n]) - fast.values[n]));
-  }
+  const auto [sign, inside, max_diff] = Compare(plain, fast);
   std::printf("double integrator 101 x 101: %llu sweeps plain, %llu with %llu jumps, max |dV| %g\n",
               static_cast<unsigned long long>(plain.stats.iterations),
               static_cast<unsigned long long>(fast.stats.iterations),
