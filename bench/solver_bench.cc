@@ -7,6 +7,7 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
+#include "solver/feedback.h"
 #include "solver/kernel.h"
 #include "solver/models/examples.h"
 #include "solver/scheme.h"

@@ -31,6 +31,7 @@ void FillQuery(const FeedbackQuery& q, v1::FeedbackQuery* out) {
   for (const auto& d : q.disturbances) {
     out->add_disturbances()->mutable_values()->Add(d.begin(), d.end());
   }
+  if (q.policy) *out->mutable_policy() = *q.policy;
 }
 
 std::vector<FeedbackAnswer> ReadAnswers(const v1::FeedbackResponse& r) {
@@ -42,6 +43,9 @@ std::vector<FeedbackAnswer> ReadAnswers(const v1::FeedbackResponse& r) {
     out[i].value = x.value();
     out[i].minmax = x.minmax();
     out[i].maxmin = x.maxmin();
+    out[i].lookahead_max = x.lookahead_max();
+    out[i].tied_controls = static_cast<int>(x.tied_controls());
+    out[i].overriding = x.overriding();
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct FeedbackQuery {
   double tau = 0.1;
   std::vector<std::vector<double>> controls;
   std::vector<std::vector<double>> disturbances;
+  // How ties are decided and the safety filter (unset: plain eqs. 12/13).
+  std::optional<v1::FeedbackPolicy> policy = std::nullopt;
 };
 
 struct FeedbackAnswer {
@@ -48,6 +51,9 @@ struct FeedbackAnswer {
   double value = 0;          // L^h[V](x)
   double minmax = 0;         // attained by u
   double maxmin = 0;         // attained by v
+  double lookahead_max = 0;  // worst value along the chosen command's look-ahead
+  int tied_controls = 0;     // candidates within the screen tolerance of eq. (12)'s min-max
+  bool overriding = false;   // safety filter: the kernel's command is in force
 };
 
 absl::Status FromGrpc(int code, const std::string& message);

@@ -8,6 +8,7 @@
 //     solve SPEC.json [--name N] [--wait] | jobs | job ID | watch ID | cancel ID
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -240,6 +241,25 @@ int main(int argc, char** argv) {
   feedback->add_option("name", name)->required();
   feedback->add_option("--at", at, "AXIS=VALUE, every axis, in its unit")->required();
   feedback->add_option("--tau", tau, "extrapolation step, s")->capture_default_str();
+  std::string rule = "plain";
+  viab::v1::FeedbackPolicy policy;
+  double lookahead = 0, screen_tolerance = 0, tie_tolerance = 0;
+  std::vector<double> nominal, extra_disturbance;
+  bool overriding = false;
+  feedback
+      ->add_option("--rule", rule,
+                   "plain (eqs. 12/13) | lookahead (ties by a look-ahead) | safety-filter")
+      ->capture_default_str();
+  feedback->add_option("--lookahead", lookahead, "look-ahead, s (lookahead, safety-filter)");
+  feedback->add_option("--screen-tolerance", screen_tolerance,
+                       "V units: candidates this close to eq. (12)'s min-max are ranked");
+  feedback->add_option("--tie-tolerance", tie_tolerance, "V units: look-ahead ties");
+  feedback->add_option("--nominal", nominal,
+                       "safety-filter: the nominal command, one value per control, in its unit");
+  feedback->add_option("--overriding", overriding,
+                       "safety-filter: the previous answer overrode (the hysteresis)");
+  feedback->add_option("--extra-disturbance", extra_disturbance,
+                       "one disturbance more for eq. (12), one value per component");
   CLI::App* slice = app.add_subcommand("slice", "a 2-D slice as PNG");
   slice->add_option("name", name)->required();
   slice->add_option("--x", x_axis)->required();
@@ -323,6 +343,24 @@ int main(int argc, char** argv) {
     FeedbackQuery q;
     q.x = *x;
     q.tau = tau;
+    std::string rule_name = rule;
+    for (char& ch : rule_name) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(ch));
+    viab::v1::FeedbackRule parsed_rule;
+    if (!viab::v1::FeedbackRule_Parse(rule_name, &parsed_rule) ||
+        parsed_rule == viab::v1::FEEDBACK_RULE_UNSPECIFIED) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("--rule '", rule, "': expected plain, lookahead or safety-filter")));
+    }
+    if (parsed_rule != viab::v1::PLAIN || !nominal.empty() || !extra_disturbance.empty()) {
+      policy.set_rule(parsed_rule);
+      policy.set_lookahead_s(lookahead);
+      policy.set_screen_tolerance(screen_tolerance);
+      policy.set_tie_tolerance(tie_tolerance);
+      policy.mutable_nominal()->Add(nominal.begin(), nominal.end());
+      policy.set_overriding(overriding);
+      policy.mutable_extra_disturbance()->Add(extra_disturbance.begin(), extra_disturbance.end());
+      q.policy = policy;
+    }
     auto r = c.Feedback(name, {q});
     if (!r.ok()) return Fail(r.status());
     const FeedbackAnswer& a = (*r)[0];
@@ -333,8 +371,10 @@ int main(int argc, char** argv) {
     };
     if (g_json) {
       std::printf(
-          "{\"u\": [%s], \"v\": [%s], \"value\": %.17g, \"minmax\": %.17g, \"maxmin\": %.17g}\n",
-          list(a.u).c_str(), list(a.v).c_str(), a.value, a.minmax, a.maxmin);
+          "{\"u\": [%s], \"v\": [%s], \"value\": %.17g, \"minmax\": %.17g, \"maxmin\": %.17g, "
+          "\"lookahead_max\": %.17g, \"tied_controls\": %d, \"overriding\": %s}\n",
+          list(a.u).c_str(), list(a.v).c_str(), a.value, a.minmax, a.maxmin, a.lookahead_max,
+          a.tied_controls, a.overriding ? "true" : "false");
     } else {
       std::printf("V = %.6g\n", a.value);
       for (int i = 0; i < std::min<int>(k->controls_size(), a.u.size()); ++i) {
@@ -346,6 +386,13 @@ int main(int argc, char** argv) {
                     k->disturbances(i).unit().c_str());
       }
       std::printf("min max = %.6g, max min = %.6g (tau %g s)\n", a.minmax, a.maxmin, tau);
+      if (q.policy) {
+        std::printf("rule %s: worst V along the look-ahead %.6g, %d candidates ranked%s\n",
+                    rule.c_str(), a.lookahead_max, a.tied_controls,
+                    parsed_rule == viab::v1::SAFETY_FILTER
+                        ? (a.overriding ? ", overriding the nominal" : ", the nominal flies")
+                        : "");
+      }
     }
     return 0;
   }

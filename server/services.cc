@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "solver/feedback.h"
 #include "solver/slice.h"
 
 namespace viab::server {
@@ -285,8 +286,17 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
     absl::StatusOr<std::optional<CandidateSet>> v =
         ReadCandidates(q.disturbances(), l.model->disturbances(), field + ".disturbances");
     if (!v.ok()) return v.status();
-    absl::StatusOr<FeedbackResult> r = ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(),
-                                                       *u ? &**u : nullptr, *v ? &**v : nullptr);
+    std::optional<FeedbackPolicy> policy;
+    if (q.has_policy()) {
+      absl::StatusOr<FeedbackPolicy> p = FeedbackPolicyFromProto(q.policy());
+      if (!p.ok()) {
+        return absl::Status(p.status().code(), absl::StrCat(field, ".", p.status().message()));
+      }
+      policy = *std::move(p);
+    }
+    absl::StatusOr<FeedbackResult> r =
+        ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(), *u ? &**u : nullptr,
+                        *v ? &**v : nullptr, policy ? &*policy : nullptr);
     if (!r.ok()) {
       return absl::Status(r.status().code(), absl::StrCat(field, ": ", r.status().message()));
     }
@@ -296,6 +306,9 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
     out->set_value(r->value);
     out->set_minmax(r->minmax);
     out->set_maxmin(r->maxmin);
+    out->set_lookahead_max(r->lookahead_max);
+    out->set_tied_controls(static_cast<uint32_t>(r->tied_controls));
+    out->set_overriding(r->overriding);
   }
   return absl::OkStatus();
 }

@@ -15,6 +15,7 @@ add_library(viab_solver
   solver.cc
   acceleration.cc
   kernel.cc
+  feedback.cc
   kernel_io.cc
   slice.cc
   models/examples.cc

@@ -1,7 +1,7 @@
 // A computed kernel: the value function V^h on its grid (eq. 8: V <= 0 is the viability
-// kernel), what produced it, and the queries a simulator or the server makes of it: the
-// value anywhere by multilinear interpolation (L^h of eq. 12) and the feedback of eqs.
-// (12)/(13). A Kernel is immutable once built, so any number of threads may query it.
+// kernel), what produced it, and the value anywhere by multilinear interpolation (L^h of
+// eq. 12); the feedback of eqs. (12)/(13) is solver/feedback.h. A Kernel is immutable once
+// built, so any number of threads may query it.
 #ifndef VIAB_SOLVER_KERNEL_H_
 #define VIAB_SOLVER_KERNEL_H_
 
@@ -61,20 +61,6 @@ struct Kernel {
   // a PERIODIC axis wraps. x has grid.dims() entries in the model's units.
   double Value(absl::Span<const double> x) const;
 };
-
-struct FeedbackResult {
-  std::vector<double> u, v;  // u*(x) of eq. (12), v*(x) of eq. (13)
-  double value = 0;          // L^h[V](x)
-  double minmax = 0;         // min_u max_v L^h[V](x + tau f(x, u, v)), attained by u*
-  double maxmin = 0;         // max_v min_u of the same, attained by v*
-};
-
-// Eqs. (12) and (13) at x with extrapolation step tau over the given candidate sets (the
-// kernel's own when null).
-absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
-                                               absl::Span<const double> x, double tau,
-                                               const CandidateSet* controls = nullptr,
-                                               const CandidateSet* disturbances = nullptr);
 
 }  // namespace viab
 

@@ -17,16 +17,6 @@ absl::StatusOr<std::unique_ptr<RemoteKernelOracle>> RemoteKernelOracle::Connect(
     o->lower_.push_back(a.lower());
     o->upper_.push_back(a.upper());
   }
-  std::vector<std::vector<double>> disturbances;
-  for (const v1::CandidateValues& d : info->disturbances()) {
-    disturbances.emplace_back(d.values().begin(), d.values().end());
-  }
-  o->disturbances_ = CandidateSet(std::move(disturbances));
-  const Parameters parameters(info->parameters().begin(), info->parameters().end());
-  absl::StatusOr<std::unique_ptr<Dynamics>> model =
-      ModelRegistry::Global().Create(info->model(), parameters);
-  if (!model.ok()) return model.status();
-  o->model_ = *std::move(model);
   absl::StatusOr<std::unique_ptr<client::FeedbackStream>> s =
       o->client_->OpenFeedbackStream(kernel_name);
   if (!s.ok()) return s.status();
@@ -54,12 +44,14 @@ absl::StatusOr<double> RemoteKernelOracle::Value(absl::Span<const double> x) {
 
 absl::StatusOr<FeedbackResult> RemoteKernelOracle::Feedback(absl::Span<const double> x, double tau,
                                                             const CandidateSet& controls,
-                                                            const CandidateSet* disturbances) {
+                                                            const CandidateSet* disturbances,
+                                                            const FeedbackPolicy* policy) {
   client::FeedbackQuery q;
   q.x.assign(x.begin(), x.end());
   q.tau = tau;
   q.controls = controls.all_values();
   if (disturbances != nullptr) q.disturbances = disturbances->all_values();
+  if (policy != nullptr) q.policy = FeedbackPolicyToProto(*policy);
   absl::StatusOr<std::vector<client::FeedbackAnswer>> a = stream_->Query({q});
   if (!a.ok()) return a.status();
   if (a->size() != 1) return absl::InternalError("Feedback: expected one answer");
@@ -69,6 +61,9 @@ absl::StatusOr<FeedbackResult> RemoteKernelOracle::Feedback(absl::Span<const dou
   r.value = (*a)[0].value;
   r.minmax = (*a)[0].minmax;
   r.maxmin = (*a)[0].maxmin;
+  r.lookahead_max = (*a)[0].lookahead_max;
+  r.tied_controls = (*a)[0].tied_controls;
+  r.overriding = (*a)[0].overriding;
   return r;
 }
 

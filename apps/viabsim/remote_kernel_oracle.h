@@ -26,12 +26,12 @@ class RemoteKernelOracle : public KernelOracle {
   absl::StatusOr<double> Value(absl::Span<const double> x) override;
   absl::StatusOr<std::vector<double>> Values(
       const std::vector<std::vector<double>>& states) override;
-  const CandidateSet& disturbances() const override { return disturbances_; }
-  // Rebuilt from the registry with the served kernel's model name and parameters.
-  const Dynamics* model() const override { return model_.get(); }
+  // One FeedbackStream message per decision: the service runs the policy's look-ahead
+  // with the kernel's own model.
   absl::StatusOr<FeedbackResult> Feedback(absl::Span<const double> x, double tau,
                                           const CandidateSet& controls,
-                                          const CandidateSet* disturbances) override;
+                                          const CandidateSet* disturbances,
+                                          const FeedbackPolicy* policy) override;
   std::string Describe() const override { return describe_; }
 
  private:
@@ -41,8 +41,6 @@ class RemoteKernelOracle : public KernelOracle {
   std::string name_, describe_;
   std::vector<Variable> states_;
   std::vector<double> lower_, upper_;
-  CandidateSet disturbances_;
-  std::unique_ptr<Dynamics> model_;
 };
 
 }  // namespace viab::sim

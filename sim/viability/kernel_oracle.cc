@@ -59,8 +59,9 @@ absl::StatusOr<double> LocalKernelOracle::Value(absl::Span<const double> x) {
 
 absl::StatusOr<FeedbackResult> LocalKernelOracle::Feedback(absl::Span<const double> x, double tau,
                                                            const CandidateSet& controls,
-                                                           const CandidateSet* disturbances) {
-  return ComputeFeedback(kernel_, *model_, x, tau, &controls, disturbances);
+                                                           const CandidateSet* disturbances,
+                                                           const FeedbackPolicy* policy) {
+  return ComputeFeedback(kernel_, *model_, x, tau, &controls, disturbances, policy);
 }
 
 }  // namespace viab::sim

@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "solver/dynamics.h"
+#include "solver/feedback.h"
 #include "solver/kernel.h"
 #include "solver/sets.h"
 
@@ -30,16 +31,13 @@ class KernelOracle {
   // states().size() entries. The default asks Value for each.
   virtual absl::StatusOr<std::vector<double>> Values(
       const std::vector<std::vector<double>>& states);
-  // The kernel's own disturbance candidates (the spec's), and the model it was solved for:
-  // the viability controller evaluates eq. (12)'s table and its look-ahead with them. The
-  // model is null where the oracle has none (then only Feedback can be used).
-  virtual const CandidateSet& disturbances() const = 0;
-  virtual const Dynamics* model() const = 0;
   // Eqs. (12)/(13) at x over the given candidate sets (the disturbance set: the kernel's
-  // own when null).
+  // own when null), decided by the policy (plain when null; solver/feedback.h): the oracle
+  // knows the kernel's model, so a look-ahead is one call, in process or on the service.
   virtual absl::StatusOr<FeedbackResult> Feedback(absl::Span<const double> x, double tau,
                                                   const CandidateSet& controls,
-                                                  const CandidateSet* disturbances) = 0;
+                                                  const CandidateSet* disturbances,
+                                                  const FeedbackPolicy* policy) = 0;
   // A human-readable account of where the kernel lives (file path or server address).
   virtual std::string Describe() const = 0;
 };
@@ -57,11 +55,10 @@ class LocalKernelOracle : public KernelOracle {
   const std::vector<double>& lower() const override { return lower_; }
   const std::vector<double>& upper() const override { return upper_; }
   absl::StatusOr<double> Value(absl::Span<const double> x) override;
-  const CandidateSet& disturbances() const override { return kernel_.disturbances; }
-  const Dynamics* model() const override { return model_.get(); }
   absl::StatusOr<FeedbackResult> Feedback(absl::Span<const double> x, double tau,
                                           const CandidateSet& controls,
-                                          const CandidateSet* disturbances) override;
+                                          const CandidateSet* disturbances,
+                                          const FeedbackPolicy* policy) override;
   std::string Describe() const override { return describe_; }
   const Kernel& kernel() const { return kernel_; }
 

@@ -58,7 +58,9 @@ struct ViabilityControllerConfig {
   double mu_lower = -7.5, mu_upper = 7.5;
   double delta_t_lower = 80.0, delta_t_upper = 100.0;
   ControllerMode mode = ControllerMode::kPaper;
-  double lookahead = 1.6;  // s, tie breaking and the filter's test (0: off)
+  double lookahead = 1.6;  // s, the ranking look-ahead and the filter's test (0: plain eqs.)
+  // V units: eq. (12)'s candidates this close to its min-max are ranked by the look-ahead.
+  double screen_tolerance = 0.05;
   // V units: values this close count as equal. 1 % of the demo kernel's depth (V >= -0.29):
   // below it the multilinear interpolation of a coarse grid ranks candidates by noise.
   double tie_tolerance = 0.003;
@@ -106,14 +108,12 @@ class ViabilityController {
  private:
   ViabilityController(const ViabilityControllerConfig& config, std::shared_ptr<KernelOracle> kernel)
       : config_(config), kernel_(std::move(kernel)) {}
-  // Plain eqs. (12)/(13) through the oracle's Feedback (an oracle without a model).
-  absl::StatusOr<ViabilityDecision> DecideByFeedback(const std::array<double, 7>& x);
+  // The solver's feedback policy for this decision (solver/feedback.h).
+  FeedbackPolicy Policy(const DecisionInputs& inputs) const;
 
   ViabilityControllerConfig config_;
   std::shared_ptr<KernelOracle> kernel_;
-  bool overriding_ = false;
-  // Point buffers of eq. (12)'s table and of one look-ahead, reused between decisions.
-  std::vector<std::vector<double>> table_points_, look_points_;
+  bool overriding_ = false;  // the filter's state, passed back into the next decision
 };
 
 }  // namespace viab::sim

@@ -52,6 +52,15 @@ check "viabd started" test -n "$port"
 check "remote flight ran" test -s "$tmp/remote/trajectory_none.csv"
 check "remote flight equals the in-process one" \
   cmp <(tail -n +2 "$tmp/local/trajectory_none.csv") <(tail -n +2 "$tmp/remote/trajectory_none.csv")
+# Both controller modes go through the service's Feedback call (its policy): the same flight.
+"$sim" --kernel "$tmp/store/small.h5" --mode safety-filter --wind dryden:3 --duration 3 \
+  --initial-h 9980 --initial-v 186 -o "$tmp/local_filter" -q >/dev/null 2>&1
+"$sim" --server "127.0.0.1:$port" --kernel small --mode safety-filter --wind dryden:3 --duration 3 \
+  --initial-h 9980 --initial-v 186 -o "$tmp/remote_filter" -q >/dev/null 2>&1
+check "remote safety-filter flight ran" test -s "$tmp/remote_filter/trajectory_dryden_3.csv"
+check "remote safety-filter flight equals the in-process one" \
+  cmp <(tail -n +2 "$tmp/local_filter/trajectory_dryden_3.csv") \
+  <(tail -n +2 "$tmp/remote_filter/trajectory_dryden_3.csv")
 "$sim" --server "127.0.0.1:$port" --kernel missing -o "$tmp/bad" 2>"$tmp/bad3.err"
 check "unknown kernel on the server exits 2" test $? -eq 2
 check "unknown kernel named" contains "$tmp/bad3.err" "missing"

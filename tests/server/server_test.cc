@@ -15,6 +15,7 @@
 #include "client/viab_client.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "solver/feedback.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
 #include "solver/problem.h"
@@ -171,6 +172,87 @@ TEST_F(ServerApi, ValueAndFeedbackAgreeWithTheKernelFile) {
   auto own = client_->Feedback("di", {{{0.5, 0.2}, 0.05, {{0.0}}, {{-0.5, 0.0, 0.5}}}});
   ASSERT_TRUE(own.ok()) << own.status();
   EXPECT_EQ((*own)[0].u, std::vector<double>{0.0});
+}
+
+// The service decides with the same code as the solver: every rule (plain, look-ahead, the
+// safety filter with its hysteresis passed back, an extra disturbance) answers what
+// ComputeFeedback answers locally; a bad policy is refused, naming its field.
+TEST_F(ServerApi, FeedbackPoliciesAgreeWithTheSolver) {
+  auto model = ModelRegistry::Global().Create("double_integrator", local_->parameters);
+  ASSERT_TRUE(model.ok());
+  FeedbackPolicy lookahead;
+  lookahead.rule = FeedbackRule::kLookahead;
+  lookahead.lookahead = 0.5;
+  lookahead.screen_tolerance = 0.05;
+  lookahead.tie_tolerance = 0.003;
+  FeedbackPolicy filter = lookahead;
+  filter.rule = FeedbackRule::kSafetyFilter;
+  filter.nominal = {1.0};
+  FeedbackPolicy filter_overriding = filter;
+  filter_overriding.overriding = true;
+  FeedbackPolicy with_extra = lookahead;
+  with_extra.extra_disturbance = {0.25};
+  const std::vector<FeedbackPolicy> policies = {lookahead, filter, filter_overriding, with_extra};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> d(-1.0, 1.0);
+  int overrides = 0, nominal_flown = 0;
+  for (const FeedbackPolicy& policy : policies) {
+    std::vector<std::vector<double>> states;
+    std::vector<FeedbackQuery> queries;
+    for (int i = 0; i < 30; ++i) {
+      states.push_back({d(rng), d(rng)});
+      FeedbackQuery q{states.back(), 0.05, {}, {}};
+      q.policy = FeedbackPolicyToProto(policy);
+      queries.push_back(q);
+    }
+    auto answers = client_->Feedback("di", queries);
+    ASSERT_TRUE(answers.ok()) << answers.status();
+    for (size_t i = 0; i < states.size(); ++i) {
+      auto r = ComputeFeedback(*local_, **model, states[i], 0.05, nullptr, nullptr, &policy);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_EQ((*answers)[i].u, r->u) << FeedbackRuleName(policy.rule) << " " << i;
+      EXPECT_EQ((*answers)[i].v, r->v);
+      EXPECT_DOUBLE_EQ((*answers)[i].minmax, r->minmax);
+      EXPECT_DOUBLE_EQ((*answers)[i].lookahead_max, r->lookahead_max);
+      EXPECT_EQ((*answers)[i].tied_controls, r->tied_controls);
+      EXPECT_EQ((*answers)[i].overriding, r->overriding);
+      if (policy.rule == FeedbackRule::kSafetyFilter) {
+        (r->overriding ? overrides : nominal_flown) += 1;
+        if (!r->overriding) {
+          EXPECT_EQ(r->u, policy.nominal);
+        }
+      }
+    }
+  }
+  // The states exercise both sides of the filter.
+  EXPECT_GT(overrides, 0);
+  EXPECT_GT(nominal_flown, 0);
+
+  struct Bad {
+    v1::FeedbackPolicy policy;
+    const char* field;
+  };
+  std::vector<Bad> bad(4);
+  bad[0].policy.set_rule(v1::LOOKAHEAD);  // no look-ahead
+  bad[0].field = "policy.lookahead";
+  bad[1].policy.set_rule(v1::SAFETY_FILTER);
+  bad[1].policy.set_lookahead_s(0.5);  // no nominal
+  bad[1].field = "policy.nominal";
+  bad[2].policy.set_rule(v1::LOOKAHEAD);
+  bad[2].policy.set_lookahead_s(0.5);
+  bad[2].policy.add_extra_disturbance(0.1);
+  bad[2].policy.add_extra_disturbance(0.2);  // the model has one disturbance
+  bad[2].field = "policy.extra_disturbance";
+  bad[3].policy.set_rule(static_cast<v1::FeedbackRule>(42));
+  bad[3].field = "policy.rule";
+  for (const Bad& b : bad) {
+    FeedbackQuery q{{0.1, 0.2}, 0.05, {}, {}};
+    q.policy = b.policy;
+    auto r = client_->Feedback("di", {q});
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << b.field;
+    EXPECT_NE(r.status().message().find(b.field), std::string::npos) << r.status();
+  }
+  ExpectServing();
 }
 
 TEST_F(ServerApi, FeedbackStreamAnswersInOrder) {

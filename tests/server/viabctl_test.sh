@@ -61,6 +61,15 @@ expect_error() {
   if ctl "$@" >/dev/null 2>"$work/err"; then fail "$* succeeded"; fi
   grep -q "viabctl: error: $code" "$work/err" || fail "$*: expected $code, got $(cat "$work/err")"
 }
+# The feedback policies (solver/feedback.h) through the service.
+ctl feedback di --at x=0.5 --at y=0.2 --tau 0.05 --rule lookahead --lookahead 0.5 \
+  --screen-tolerance 0.05 --tie-tolerance 0.003 | grep -q "rule lookahead: worst V along" \
+  || fail "feedback --rule lookahead"
+ctl --json feedback di --at x=0 --at y=0 --tau 0.05 --rule safety-filter --lookahead 0.5 \
+  --nominal 1 | grep -q '"u": \[1\].*"overriding": false' || fail "feedback --rule safety-filter"
+expect_error INVALID_ARGUMENT feedback di --at x=0 --at y=0 --rule lookahead
+grep -q "policy.lookahead" "$work/err" || fail "the missing look-ahead is named: $(cat "$work/err")"
+expect_error INVALID_ARGUMENT feedback di --at x=0 --at y=0 --rule storm
 expect_error NOT_FOUND info nope
 expect_error NOT_FOUND value nope --at x=0 --at y=0
 expect_error INVALID_ARGUMENT value di --at x=0

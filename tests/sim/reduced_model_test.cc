@@ -6,6 +6,7 @@
 #include "gtest/gtest.h"
 #include "sim/aircraft/trim.h"
 #include "solver/bounds.h"
+#include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
 

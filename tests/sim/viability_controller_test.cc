@@ -67,8 +67,23 @@ TEST(ViabilityControllerTest, BankedAwayFromTheCourseItRollsBack) {
   EXPECT_DOUBLE_EQ(d->mu_k_c / kDeg, -7.5);
 }
 
-// An independent account of the look-ahead (the controller's file comment): the worst V over
-// the kernel's winds along `steps` Euler steps of tau with the command held.
+// The kernel's game, for an independent account of the look-ahead: its winds and its model.
+struct Game {
+  CandidateSet winds;
+  std::unique_ptr<Dynamics> model;
+};
+const Game& GameOf(KernelOracle& oracle) {
+  static const Game game = [&] {
+    const Kernel& k = dynamic_cast<LocalKernelOracle&>(oracle).kernel();
+    absl::StatusOr<std::unique_ptr<Dynamics>> model = Registry().Create(k.model, k.parameters);
+    EXPECT_TRUE(model.ok()) << model.status();
+    return Game{k.disturbances, *std::move(model)};
+  }();
+  return game;
+}
+
+// An independent account of the look-ahead (solver/feedback.h): the worst V over the kernel's
+// winds along `steps` Euler steps of tau with the command held.
 struct LookAhead {
   std::vector<double> per_wind;
   double worst = -INFINITY;
@@ -77,7 +92,7 @@ struct LookAhead {
 LookAhead RollOut(KernelOracle& kernel, const aircraft::ReducedState& state, double alpha_deg,
                   double mu_deg, double thrust_pct, double tau, int steps) {
   LookAhead out;
-  const CandidateSet& winds = kernel.disturbances();
+  const CandidateSet& winds = GameOf(kernel).winds;
   std::vector<double> v(3), f(7);
   const std::vector<double> u = {alpha_deg, 0.0, mu_deg, thrust_pct};
   for (int64_t b = 0; b < winds.size(); ++b) {
@@ -86,7 +101,7 @@ LookAhead RollOut(KernelOracle& kernel, const aircraft::ReducedState& state, dou
     std::vector<double> x(x0.begin(), x0.end());
     double worst = -INFINITY;
     for (int k = 0; k < steps; ++k) {
-      kernel.model()->Evaluate(x, u, v, absl::MakeSpan(f));
+      GameOf(kernel).model->Evaluate(x, u, v, absl::MakeSpan(f));
       for (int i = 0; i < 7; ++i) x[i] += tau * f[i];
       worst = std::max(worst, *kernel.Value(x));
     }
@@ -109,8 +124,9 @@ std::vector<std::array<double, 3>> TableFourCandidates(const aircraft::ReducedSt
 
 // Deep inside the kernel eq. (12) is flat: many candidates tie. Without the look-ahead the first
 // of them, the current state, is kept; with it the chosen command has the lowest worst V along
-// its look-ahead of all the candidates tied at tau, and eq. (13)'s wind is, among the winds tied
-// in its max-min, one that raises V most along the chosen command's look-ahead.
+// its look-ahead (to within the tie tolerance) of all the candidates within the screen tolerance
+// of eq. (12)'s min-max at tau, and eq. (13)'s wind is, among the winds tied in its max-min, one
+// that raises V most along the chosen command's look-ahead.
 TEST(ViabilityControllerTest, TiesAreDecidedByTheLookAheadAndAdversarially) {
   std::shared_ptr<KernelOracle> kernel = AircraftKernel();
   aircraft::ReducedState x = Trim();
@@ -123,14 +139,14 @@ TEST(ViabilityControllerTest, TiesAreDecidedByTheLookAheadAndAdversarially) {
   ASSERT_TRUE(first.ok()) << first.status();
   absl::StatusOr<ViabilityDecision> d0 = first->Decide(x);
   ASSERT_TRUE(d0.ok()) << d0.status();
-  ASSERT_GT(d0->tied_controls, 1) << "the state must exercise a tie";
 
   ViabilityControllerConfig config;  // lookahead 1.6 s = 8 steps of tau
   absl::StatusOr<ViabilityController> controller = ViabilityController::Create(config, kernel);
   ASSERT_TRUE(controller.ok()) << controller.status();
   absl::StatusOr<ViabilityDecision> d = controller->Decide(x);
   ASSERT_TRUE(d.ok()) << d.status();
-  EXPECT_EQ(d->tied_controls, d0->tied_controls);
+  ASSERT_GT(d->tied_controls, 1) << "the state must exercise a tie";
+  EXPECT_GE(d->tied_controls, d0->tied_controls);
   const int steps = 8;
   const LookAhead chosen = RollOut(*kernel, x, d->alpha_k_c / kDeg, d->mu_k_c / kDeg,
                                    100 * d->delta_t_c, config.tau, steps);
@@ -138,7 +154,7 @@ TEST(ViabilityControllerTest, TiesAreDecidedByTheLookAheadAndAdversarially) {
   int tied_seen = 0;
   for (const auto& c : TableFourCandidates(x)) {
     const LookAhead one = RollOut(*kernel, x, c[0], c[1], c[2], config.tau, 1);
-    if (one.worst > d0->minmax + config.tie_tolerance) continue;  // not tied at tau
+    if (one.worst > d0->minmax + config.screen_tolerance) continue;  // screened out at tau
     ++tied_seen;
     const LookAhead ahead = RollOut(*kernel, x, c[0], c[1], c[2], config.tau, steps);
     EXPECT_GE(ahead.worst, chosen.worst - config.tie_tolerance) << c[0] << " " << c[1];
@@ -147,7 +163,7 @@ TEST(ViabilityControllerTest, TiesAreDecidedByTheLookAheadAndAdversarially) {
 
   // Eq. (13): the winds tied in max_v min_u at tau; the picked one is among them and raises V
   // along the chosen command's look-ahead at least as much as any other tied wind.
-  const CandidateSet& winds = kernel->disturbances();
+  const CandidateSet& winds = GameOf(*kernel).winds;
   std::vector<double> maxmin(winds.size(), INFINITY);
   for (const auto& c : TableFourCandidates(x)) {
     const LookAhead one = RollOut(*kernel, x, c[0], c[1], c[2], config.tau, 1);
@@ -195,7 +211,10 @@ TEST(ViabilityControllerTest, OutsideTheKernelTheLookAheadsEndDecides) {
   }
   double best_along = INFINITY;
   for (const auto& c : candidates) {
-    if (RollOut(*kernel, x, c[0], c[1], c[2], config.tau, 1).worst > best_one + tol) continue;
+    if (RollOut(*kernel, x, c[0], c[1], c[2], config.tau, 1).worst >
+        best_one + config.screen_tolerance) {
+      continue;
+    }
     tied.push_back(RollOut(*kernel, x, c[0], c[1], c[2], config.tau, steps));
     best_along = std::min(best_along, tied.back().worst);
   }

@@ -28,6 +28,7 @@
 
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
+#include "solver/feedback.h"
 #include "solver/kernel.h"
 #include "solver/scheme.h"
 #include "solver/solver.h"

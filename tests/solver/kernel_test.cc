@@ -1,4 +1,5 @@
 // Queries on a kernel (interpolation, feedback) and the kernel file.
+#include "solver/feedback.h"
 #include "solver/kernel.h"
 
 #include <unistd.h>

@@ -1,0 +1,371 @@
+#include "solver/feedback.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+
+namespace viab {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One decision's working set: the candidates as flat rows, the model and the kernel.
+class Decision {
+ public:
+  Decision(const Kernel& kernel, const Dynamics& model, absl::Span<const double> x, double tau,
+           const CandidateSet& controls, const CandidateSet& disturbances,
+           const FeedbackPolicy& policy)
+      : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau), policy_(policy) {
+    const int nu = static_cast<int>(model.controls().size());
+    const int nv = static_cast<int>(model.disturbances().size());
+    controls_.resize(static_cast<size_t>(controls.size()), std::vector<double>(nu));
+    for (int64_t a = 0; a < controls.size(); ++a) {
+      controls.Combination(a, absl::MakeSpan(controls_[a]));
+      ResolveHold(model, controls, x, absl::MakeSpan(controls_[a]));  // held at x
+    }
+    game_disturbances_ = disturbances.size();
+    disturbances_.resize(static_cast<size_t>(disturbances.size()), std::vector<double>(nv));
+    for (int64_t b = 0; b < disturbances.size(); ++b) {
+      disturbances.Combination(b, absl::MakeSpan(disturbances_[b]));
+    }
+    if (!policy.extra_disturbance.empty()) disturbances_.push_back(policy.extra_disturbance);
+    steps_ = policy.rule == FeedbackRule::kPlain
+                 ? 1
+                 : std::max(1, static_cast<int>(std::lround(policy.lookahead / tau)));
+    f_.resize(x_.size());
+    y_.resize(x_.size());
+  }
+
+  size_t controls() const { return controls_.size(); }
+  size_t disturbances() const { return disturbances_.size(); }
+  size_t game_disturbances() const { return static_cast<size_t>(game_disturbances_); }
+  const std::vector<double>& control(size_t a) const { return controls_[a]; }
+  const std::vector<double>& disturbance(size_t b) const { return disturbances_[b]; }
+
+  // V(x + tau f(x, u, v)): eq. (12)'s point.
+  double Step(const std::vector<double>& u, const std::vector<double>& v) {
+    model_.Evaluate(x_, u, v, absl::MakeSpan(f_));
+    for (size_t i = 0; i < x_.size(); ++i) y_[i] = x_[i] + tau_ * f_[i];
+    return kernel_.Value(y_);
+  }
+
+  // The look-ahead of command u under every disturbance: the worst V along each, and V at
+  // each one's end.
+  struct Ahead {
+    std::vector<double> along, end;
+    double worst_along() const { return *std::max_element(along.begin(), along.end()); }
+    double worst_end() const { return *std::max_element(end.begin(), end.end()); }
+  };
+  // Stops early, returning nothing, once some value along it exceeds `bound`: the worst-along
+  // value then exceeds it too, which is all a caller with that bound needs to know.
+  // `order` (optional) lists the disturbances in the order to roll them out: the likely worst, so
+  // that a bounded look-ahead stops sooner.
+  std::optional<Ahead> LookAhead(const std::vector<double>& u, double bound = kInf,
+                                 const std::vector<size_t>* order = nullptr) {
+    Ahead r;
+    r.along.assign(disturbances_.size(), -kInf);
+    r.end.assign(disturbances_.size(), 0.0);
+    for (size_t i = 0; i < disturbances_.size(); ++i) {
+      const size_t b = order ? (*order)[i] : i;
+      y_ = x_;
+      double value = 0;
+      for (int k = 0; k < steps_; ++k) {
+        model_.Evaluate(y_, u, disturbances_[b], absl::MakeSpan(f_));
+        for (size_t i = 0; i < y_.size(); ++i) y_[i] += tau_ * f_[i];
+        value = kernel_.Value(y_);
+        if (value > bound) return std::nullopt;
+        r.along[b] = std::max(r.along[b], value);
+      }
+      r.end[b] = value;
+    }
+    return r;
+  }
+
+ private:
+  const Kernel& kernel_;
+  const Dynamics& model_;
+  std::vector<double> x_;
+  double tau_;
+  const FeedbackPolicy& policy_;
+  std::vector<std::vector<double>> controls_, disturbances_;
+  int64_t game_disturbances_ = 0;
+  int steps_ = 1;
+  std::vector<double> f_, y_;
+};
+
+// Clamps each component of the nominal command into the candidates' range.
+std::vector<double> ClampedNominal(const FeedbackPolicy& policy, const CandidateSet& controls) {
+  std::vector<double> u = policy.nominal;
+  for (int j = 0; j < controls.components(); ++j) {
+    u[j] = std::clamp(u[j], controls.lower(j), controls.upper(j));
+  }
+  return u;
+}
+
+}  // namespace
+
+absl::StatusOr<FeedbackRule> ParseFeedbackRule(absl::string_view text) {
+  if (text == "plain") return FeedbackRule::kPlain;
+  if (text == "lookahead") return FeedbackRule::kLookahead;
+  if (text == "safety-filter") return FeedbackRule::kSafetyFilter;
+  return absl::InvalidArgumentError(
+      absl::StrCat("feedback rule '", text, "': expected plain, lookahead or safety-filter"));
+}
+
+std::string FeedbackRuleName(FeedbackRule rule) {
+  switch (rule) {
+    case FeedbackRule::kPlain:
+      return "plain";
+    case FeedbackRule::kLookahead:
+      return "lookahead";
+    case FeedbackRule::kSafetyFilter:
+      return "safety-filter";
+  }
+  return "plain";
+}
+
+absl::StatusOr<FeedbackPolicy> FeedbackPolicyFromProto(const v1::FeedbackPolicy& in) {
+  FeedbackPolicy out;
+  switch (in.rule()) {
+    case v1::FEEDBACK_RULE_UNSPECIFIED:
+    case v1::PLAIN:
+      out.rule = FeedbackRule::kPlain;
+      break;
+    case v1::LOOKAHEAD:
+      out.rule = FeedbackRule::kLookahead;
+      break;
+    case v1::SAFETY_FILTER:
+      out.rule = FeedbackRule::kSafetyFilter;
+      break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("policy.rule: unknown value ", static_cast<int>(in.rule())));
+  }
+  out.lookahead = in.lookahead_s();
+  out.screen_tolerance = in.screen_tolerance();
+  out.tie_tolerance = in.tie_tolerance();
+  out.nominal.assign(in.nominal().begin(), in.nominal().end());
+  if (in.has_filter_margin()) out.filter_margin = in.filter_margin();
+  if (in.has_filter_release()) out.filter_release = in.filter_release();
+  out.overriding = in.overriding();
+  out.extra_disturbance.assign(in.extra_disturbance().begin(), in.extra_disturbance().end());
+  return out;
+}
+
+v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& in) {
+  v1::FeedbackPolicy out;
+  switch (in.rule) {
+    case FeedbackRule::kPlain:
+      out.set_rule(v1::PLAIN);
+      break;
+    case FeedbackRule::kLookahead:
+      out.set_rule(v1::LOOKAHEAD);
+      break;
+    case FeedbackRule::kSafetyFilter:
+      out.set_rule(v1::SAFETY_FILTER);
+      break;
+  }
+  out.set_lookahead_s(in.lookahead);
+  out.set_screen_tolerance(in.screen_tolerance);
+  out.set_tie_tolerance(in.tie_tolerance);
+  out.mutable_nominal()->Add(in.nominal.begin(), in.nominal.end());
+  out.set_filter_margin(in.filter_margin);
+  out.set_filter_release(in.filter_release);
+  out.set_overriding(in.overriding);
+  out.mutable_extra_disturbance()->Add(in.extra_disturbance.begin(), in.extra_disturbance.end());
+  return out;
+}
+
+absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& p, const Dynamics& model) {
+  auto finite_nonnegative = [](double x) { return std::isfinite(x) && x >= 0; };
+  if (p.rule != FeedbackRule::kPlain && !(finite_nonnegative(p.lookahead) && p.lookahead > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat("policy.lookahead: must be > 0 s for rule ",
+                                                   FeedbackRuleName(p.rule), ", got ",
+                                                   p.lookahead));
+  }
+  if (!finite_nonnegative(p.screen_tolerance)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy.screen_tolerance: must be finite and >= 0, got ", p.screen_tolerance));
+  }
+  if (!finite_nonnegative(p.tie_tolerance)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy.tie_tolerance: must be finite and >= 0, got ", p.tie_tolerance));
+  }
+  if (p.rule == FeedbackRule::kSafetyFilter) {
+    if (p.nominal.size() != model.controls().size()) {
+      return absl::InvalidArgumentError(absl::StrCat("policy.nominal: the model has ",
+                                                     model.controls().size(), " controls, got ",
+                                                     p.nominal.size(), " values"));
+    }
+    for (size_t j = 0; j < p.nominal.size(); ++j) {
+      if (!std::isfinite(p.nominal[j])) {
+        return absl::InvalidArgumentError(absl::StrCat("policy.nominal[", j, "]: must be finite"));
+      }
+    }
+    if (!std::isfinite(p.filter_margin) || !std::isfinite(p.filter_release) ||
+        !(p.filter_release >= p.filter_margin)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("policy.filter_margin/filter_release: need finite margin <= release, got ",
+                       p.filter_margin, " and ", p.filter_release));
+    }
+  } else if (!p.nominal.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy.nominal: only the safety-filter rule takes one (rule ",
+                     FeedbackRuleName(p.rule), ")"));
+  }
+  if (!p.extra_disturbance.empty()) {
+    if (p.extra_disturbance.size() != model.disturbances().size()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("policy.extra_disturbance: the model has ", model.disturbances().size(),
+                       " disturbances, got ", p.extra_disturbance.size(), " values"));
+    }
+    for (size_t j = 0; j < p.extra_disturbance.size(); ++j) {
+      if (!std::isfinite(p.extra_disturbance[j])) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("policy.extra_disturbance[", j, "]: must be finite"));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
+                                               absl::Span<const double> x, double tau,
+                                               const CandidateSet* controls,
+                                               const CandidateSet* disturbances,
+                                               const FeedbackPolicy* policy) {
+  static const FeedbackPolicy kPlainPolicy;
+  const FeedbackPolicy& p = policy ? *policy : kPlainPolicy;
+  const CandidateSet& P = controls ? *controls : kernel.controls;
+  const CandidateSet& Q = disturbances ? *disturbances : kernel.disturbances;
+  const int n = kernel.grid.dims();
+  if (static_cast<int>(x.size()) != n) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("state: kernel has ", n, " states, got ", x.size()));
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(x[i])) {
+      return absl::InvalidArgumentError(absl::StrCat("state[", i, "]: must be finite"));
+    }
+  }
+  if (!(tau > 0) || !std::isfinite(tau)) {
+    return absl::InvalidArgumentError(absl::StrCat("tau: must be > 0, got ", tau));
+  }
+  if (P.components() != static_cast<int>(model.controls().size()) ||
+      Q.components() != static_cast<int>(model.disturbances().size())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("candidates: model has ", model.controls().size(), " controls and ",
+                     model.disturbances().size(), " disturbances, got ", P.components(), " and ",
+                     Q.components()));
+  }
+  if (absl::Status s = ValidateFeedbackPolicy(p, model); !s.ok()) return s;
+
+  Decision d(kernel, model, x, tau, P, Q, p);
+  const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
+  std::vector<double> table(nu * nw);
+  for (size_t a = 0; a < nu; ++a) {
+    for (size_t b = 0; b < nw; ++b) table[a * nw + b] = d.Step(d.control(a), d.disturbance(b));
+  }
+  auto at = [&](size_t a, size_t b) { return table[a * nw + b]; };
+
+  FeedbackResult r;
+  r.value = kernel.Value(x);
+  std::vector<double> chosen;
+  std::optional<Decision::Ahead> chosen_ahead;  // for eq. (13)'s ties
+
+  // The safety filter flies the nominal while its look-ahead keeps clear of the edge.
+  if (p.rule == FeedbackRule::kSafetyFilter) {
+    const std::vector<double> nominal = ClampedNominal(p, P);
+    const double limit = p.overriding ? -p.filter_release : -p.filter_margin;
+    std::optional<Decision::Ahead> ahead = d.LookAhead(nominal, limit);
+    r.overriding = !ahead.has_value();
+    if (!r.overriding) {
+      chosen = nominal;
+      r.minmax = ahead->worst_along();
+      r.lookahead_max = r.minmax;
+      chosen_ahead = std::move(ahead);
+    }
+  }
+  if (chosen.empty()) {
+    std::vector<double> minmax(nu);
+    for (size_t a = 0; a < nu; ++a) {
+      double m = -kInf;
+      for (size_t b = 0; b < nw; ++b) m = std::max(m, at(a, b));
+      minmax[a] = m;
+    }
+    const double best = *std::min_element(minmax.begin(), minmax.end());
+    size_t pick = nu;  // the first of the screened candidates
+    for (size_t a = 0; a < nu; ++a) {
+      if (minmax[a] > best + p.screen_tolerance) continue;
+      if (pick == nu) pick = a;
+      ++r.tied_controls;
+    }
+    if (p.rule != FeedbackRule::kPlain) {
+      // The screened candidates' look-aheads, the most promising at tau first, each stopped
+      // once it exceeds the best complete one so far by more than tie_tolerance: it could not
+      // be chosen (branch and bound; the choice is the same as with every look-ahead complete).
+      std::vector<size_t> order;
+      for (size_t a = 0; a < nu; ++a) {
+        if (minmax[a] <= best + p.screen_tolerance) order.push_back(a);
+      }
+      std::stable_sort(order.begin(), order.end(),
+                       [&](size_t i, size_t j) { return minmax[i] < minmax[j]; });
+      std::vector<std::optional<Decision::Ahead>> aheads(nu);
+      double best_along = kInf;
+      std::vector<size_t> winds(nw);
+      for (size_t a : order) {
+        // This command's worst disturbances at tau first.
+        for (size_t b = 0; b < nw; ++b) winds[b] = b;
+        std::stable_sort(winds.begin(), winds.end(),
+                         [&](size_t i, size_t j) { return at(a, i) > at(a, j); });
+        aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds);
+        if (aheads[a]) best_along = std::min(best_along, aheads[a]->worst_along());
+      }
+      // Within tie_tolerance of the best: the lowest end, then the first in the given order.
+      size_t top = nu;
+      for (size_t a = 0; a < nu; ++a) {
+        if (!aheads[a] || aheads[a]->worst_along() > best_along + p.tie_tolerance) continue;
+        if (top == nu || aheads[a]->worst_end() < aheads[top]->worst_end() - p.tie_tolerance) {
+          top = a;
+        }
+      }
+      pick = top;
+      r.lookahead_max = aheads[top]->worst_along();
+      chosen_ahead = aheads[top];
+    }
+    chosen = d.control(pick);
+    r.minmax = minmax[pick];
+  }
+
+  // Eq. (13) over the game's own disturbances: max over v of min over u.
+  std::vector<double> maxmin(game);
+  for (size_t b = 0; b < game; ++b) {
+    double m = kInf;
+    for (size_t a = 0; a < nu; ++a) m = std::min(m, at(a, b));
+    maxmin[b] = m;
+  }
+  r.maxmin = *std::max_element(maxmin.begin(), maxmin.end());
+  // Plain: the first of the maxima. Otherwise the tied disturbance that raises V most along
+  // the chosen command's look-ahead, then at its end, then the first.
+  const double tol = p.rule == FeedbackRule::kPlain ? 0.0 : p.tie_tolerance;
+  double top_along = -kInf;
+  for (size_t b = 0; b < game; ++b) {
+    if (maxmin[b] < r.maxmin - tol) continue;
+    top_along = std::max(top_along, chosen_ahead ? chosen_ahead->along[b] : maxmin[b]);
+  }
+  size_t wind = game;
+  for (size_t b = 0; b < game; ++b) {
+    if (maxmin[b] < r.maxmin - tol) continue;
+    if (chosen_ahead && chosen_ahead->along[b] < top_along - tol) continue;
+    if (wind == game || (chosen_ahead && chosen_ahead->end[b] > chosen_ahead->end[wind] + tol)) {
+      wind = b;
+    }
+  }
+  r.u = chosen;
+  r.v = d.disturbance(wind);
+  return r;
+}
+
+}  // namespace viab

@@ -1,0 +1,95 @@
+// The feedback of eqs. (12)/(13) at one state, and the rules that decide what the literal
+// min-max leaves open. One implementation for every caller: the simulator's in-process
+// kernel, the kernel service's Feedback call and the benches.
+//
+// Rules (FeedbackRule):
+//  - kPlain: eq. (12) min_u max_v V(x + tau f(x, u, v)) and eq. (13) max_v min_u of the same
+//    table, the first of equals winning both.
+//  - kLookahead: eq. (12) with its ties decided by a look-ahead. A value built from the worst
+//    normalised box distance is flat along every axis that does not bind, and one step of tau
+//    cannot see the states a command moves only through others (the aircraft's h through
+//    gamma_K), so the literal min-max is often attained many times or ranked by interpolation
+//    noise. The candidates within screen_tolerance of eq. (12)'s min-max are ranked by the worst
+//    V along their look-ahead: the command and each disturbance candidate held for `lookahead`
+//    seconds, the model integrated in Euler steps of tau (its first step is eq. 12's own
+//    point), V read at every step. Within tie_tolerance of the best of those, the lowest worst V
+//    at the look-ahead's end (outside the kernel V is worst at every look-ahead's start, and
+//    only where a command leads tells them apart); then the first. Eq. (13) breaks its ties
+//    adversarially: the tied disturbance that raises V most along the chosen command's
+//    look-ahead, then at its end, then the first.
+//  - kSafetyFilter: the least-restrictive filter around a nominal command (an autopilot's).
+//    The nominal is used while the worst V along its own look-ahead stays below -filter_margin;
+//    otherwise kLookahead's command overrides it until the nominal's look-ahead is back below
+//    -filter_release. The hysteresis needs the previous decision's `overriding`, which the
+//    caller passes back in (the service is stateless between calls).
+//
+// extra_disturbance (optional, e.g. a wind estimate) joins eq. (12)'s disturbance candidates,
+// so the command also guards against the disturbance met now; eq. (13) keeps the kernel's own
+// candidates (an estimate is no move of the game's opponent).
+#ifndef VIAB_SOLVER_FEEDBACK_H_
+#define VIAB_SOLVER_FEEDBACK_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "absl/types/span.h"
+#include "solver/dynamics.h"
+#include "solver/kernel.h"
+#include "solver/sets.h"
+#include "viab/v1/problem.pb.h"
+
+namespace viab {
+
+enum class FeedbackRule { kPlain, kLookahead, kSafetyFilter };
+absl::StatusOr<FeedbackRule> ParseFeedbackRule(
+    absl::string_view text);  // plain|lookahead|safety-filter
+std::string FeedbackRuleName(FeedbackRule rule);
+
+struct FeedbackPolicy {
+  FeedbackRule rule = FeedbackRule::kPlain;
+  double lookahead = 0;         // s; > 0 for kLookahead and kSafetyFilter
+  double screen_tolerance = 0;  // V units: eq. (12)'s candidates this close to its min-max
+  double tie_tolerance = 0;     // V units: look-ahead values this close count as equal
+  // kSafetyFilter: the nominal command (one value per control, model units; clamped into the
+  // candidates' range), the override and hand-back levels, and the previous decision's state.
+  std::vector<double> nominal;
+  double filter_margin = 0.02;
+  double filter_release = 0.04;
+  bool overriding = false;
+  std::vector<double> extra_disturbance;  // empty: none
+};
+
+// Checks the policy against a model's control and disturbance counts; the error names the
+// field at fault.
+absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& policy, const Dynamics& model);
+
+// The API's FeedbackPolicy (viab.v1) and back; unset filter levels take the defaults above.
+// Values are checked by ValidateFeedbackPolicy, where the model is known.
+absl::StatusOr<FeedbackPolicy> FeedbackPolicyFromProto(const v1::FeedbackPolicy& policy);
+v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& policy);
+
+struct FeedbackResult {
+  std::vector<double> u, v;  // the chosen command (eq. 12), the worst disturbance (eq. 13)
+  double value = 0;          // L^h[V](x)
+  double minmax = 0;         // max_v L^h[V](x + tau f(x, u, v)) at the chosen u (eq. 12's
+                             // min-max for kPlain; the nominal's look-ahead worst if it flies)
+  double maxmin = 0;         // max_v min_u of the same table, attained by v
+  double lookahead_max = 0;  // worst V along the chosen command's look-ahead (0: none)
+  int tied_controls = 0;     // candidates within screen_tolerance of eq. (12)'s min-max
+  bool overriding = false;   // kSafetyFilter: the kernel's command is in force
+};
+
+// Eqs. (12)/(13) at x with extrapolation step tau over the given candidate sets (the kernel's
+// own when null), decided by the policy (kPlain when null).
+absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
+                                               absl::Span<const double> x, double tau,
+                                               const CandidateSet* controls = nullptr,
+                                               const CandidateSet* disturbances = nullptr,
+                                               const FeedbackPolicy* policy = nullptr);
+
+}  // namespace viab
+
+#endif  // VIAB_SOLVER_FEEDBACK_H_
