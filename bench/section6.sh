@@ -8,7 +8,7 @@
 # filter's override share and the speed. Draws the paper's Figs. 8-16 for seed 1 (none, optimal
 # and Dryden 3 m/s overlaid as in the paper; Dryden 12 m/s on its own for Figs. 15/16).
 #
-# Usage: bench/section6.sh --kernel KERNEL.h5 [--out DIR] [--seeds N] [--viabsim BIN]
+# Usage: bench/section6.sh --kernel KERNEL.h5 [--out DIR] [--seeds N] [--jobs N] [--viabsim BIN]
 #                          [--config NAME='VIABSIM ARGS' ...] [--doc docs/section6.md]
 #                          [--block NAME] [--figures 'NAME ...'] [--report-only]
 #   --config  a controller configuration (repeatable; default: paper, safety-filter and
@@ -18,6 +18,7 @@
 #             figures to docs/images/section6/BLOCK/ (--block, default "results": one block per
 #             kernel)
 #   --figures which configurations' figures --doc copies (default: all; '' for none)
+#   --jobs    viabsim runs at a time (default: nproc; the x-real-time column is per run)
 #   --report-only  fly nothing: the tables and figures from the flights already in OUT
 # Output: OUT/flights.tsv (one row per flight), OUT/section6.md (the table), OUT/NAME/...
 # (trajectories, PNGs). Progress: one line per viabsim run on stderr.
@@ -27,6 +28,7 @@ bin=${VIABSIM:-$here/build/apps/viabsim/viabsim}
 kernel=""
 out=out/section6
 seeds=10
+jobs=$(nproc)
 doc=""
 block=results
 report_only=0
@@ -38,6 +40,7 @@ while (($#)); do
     --kernel) kernel=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --seeds) seeds=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
     --viabsim) bin=$2; shift 2 ;;
     --doc) doc=$2; shift 2 ;;
     --block) block=$2; shift 2 ;;
@@ -65,29 +68,47 @@ flights=$out/flights.txt
 ((report_only)) || : >"$flights"
 winds=(--wind none --wind optimal --wind dryden:3 --wind dryden:12)
 
-for name in "${names[@]}"; do
-  ((report_only)) && continue
-  for ((seed = 1; seed <= seeds; ++seed)); do
-    echo "section6.sh: $name seed $seed/$seeds (${args[$name]})" >&2
-    dir=$out/$name/seed$seed
-    mkdir -p "$out/$name"
-    # viabsim exits 1 when a flight left the kernel: a result here, not a failure.
-    rc=0
-    "$bin" --kernel "$kernel" "${winds[@]}" --duration 100 --seed "$seed" -o "$dir" -q \
-      ${args[$name]} >"$dir.log" 2>&1 || rc=$?
-    if ((rc > 1)); then
-      echo "section6.sh: viabsim failed ($rc), see $dir.log" >&2
-      exit 1
-    fi
-    sed -n "s/^flight /config=$name /p" "$dir.log" >>"$flights"
-  done
-  # The paper's figures: none/optimal/Dryden 3 overlaid (Figs. 8-14), Dryden 12 alone (15-16).
+# One viabsim run: the four winds of one seed in one configuration. viabsim exits 1 when a
+# flight left the kernel: a result here, not a failure.
+fly_seed() {
+  local name=$1 seed=$2 dir=$out/$1/seed$2 rc=0
+  echo "section6.sh: $name seed $seed/$seeds (${args[$name]})" >&2
+  "$bin" --kernel "$kernel" "${winds[@]}" --duration 100 --seed "$seed" -o "$dir" -q \
+    ${args[$name]} >"$dir.log" 2>&1 || rc=$?
+  if ((rc > 1)); then
+    echo "section6.sh: viabsim failed ($rc), see $dir.log" >&2
+    return 1
+  fi
+}
+# The paper's figures: none/optimal/Dryden 3 overlaid (Figs. 8-14), Dryden 12 alone (15-16).
+fly_figures() {
+  local name=$1
   echo "section6.sh: $name figures" >&2
   "$bin" --kernel "$kernel" --wind none --wind optimal --wind dryden:3 --duration 100 --seed 1 \
     -o "$out/$name/figs" -q ${args[$name]} >"$out/$name/figs.log" 2>&1 || true
   "$bin" --kernel "$kernel" --wind dryden:12 --duration 100 --seed 1 \
     -o "$out/$name/figs12" -q ${args[$name]} >"$out/$name/figs12.log" 2>&1 || true
-done
+}
+# The runs are independent and single-threaded: --jobs of them at a time.
+if ((!report_only)); then
+  pids=()
+  run() {
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n || exit 1; done
+    "$@" &
+    pids+=($!)
+  }
+  for name in "${names[@]}"; do
+    mkdir -p "$out/$name"
+    for ((seed = 1; seed <= seeds; ++seed)); do run fly_seed "$name" "$seed"; done
+    run fly_figures "$name"
+  done
+  for pid in "${pids[@]}"; do wait "$pid" || exit 1; done
+  for name in "${names[@]}"; do
+    for ((seed = 1; seed <= seeds; ++seed)); do
+      sed -n "s/^flight /config=$name /p" "$out/$name/seed$seed.log" >>"$flights"
+    done
+  done
+fi
 
 viabsolve=$(dirname "$bin")/../viabsolve/viabsolve
 kernel_info=$("$viabsolve" info "$kernel" 2>/dev/null | head -1 || true)

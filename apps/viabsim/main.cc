@@ -116,15 +116,20 @@ int main(int argc, char** argv) {
                "controllers see the true state (no sensors, no EKF)");
   std::string mode = "paper";
   app.add_option("--mode", mode,
-                 "paper (eq. 12 with the look-ahead tie breaking) | safety-filter (an altitude/"
+                 "paper (eq. 12 ranked by the look-ahead) | safety-filter (an altitude/"
                  "speed/course autopilot, the kernel overriding near the edge)")
       ->capture_default_str();
   app.add_option("--lookahead", config.viability.lookahead,
-                 "look-ahead of the tie breaking and the filter, s (0: plain eqs. 12/13)")
+                 "look-ahead of the ranking and the filter, s (0: plain eqs. 12/13)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--screen-tolerance", config.viability.screen_tolerance,
+                 "V units: eq. (12)'s candidates this close to its min-max are ranked by the "
+                 "look-ahead")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--tie-tolerance", config.viability.tie_tolerance,
-                 "values this close count as tied")
+                 "V units: look-ahead values this close count as tied")
       ->capture_default_str();
   app.add_option("--filter-margin", config.viability.filter_margin,
                  "safety filter: override when V along the nominal's look-ahead exceeds -margin")

@@ -62,6 +62,10 @@ absl::StatusOr<ViabilityController> ViabilityController::Create(
   if (!(c.lookahead >= 0) || !std::isfinite(c.lookahead)) {
     return absl::InvalidArgumentError(absl::StrCat("lookahead: must be >= 0 s, got ", c.lookahead));
   }
+  if (!(c.screen_tolerance >= 0) || !std::isfinite(c.screen_tolerance)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("screen_tolerance: must be >= 0, got ", c.screen_tolerance));
+  }
   if (!(c.tie_tolerance >= 0) || !std::isfinite(c.tie_tolerance)) {
     return absl::InvalidArgumentError(
         absl::StrCat("tie_tolerance: must be >= 0, got ", c.tie_tolerance));

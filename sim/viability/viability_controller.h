@@ -10,26 +10,19 @@
 // that does not bind (the constraint is the worst normalised box distance), and the step
 // x + tau f moves only alpha_K, mu_K and delta_T within tau = 0.2 s, never h: so eq. (12)'s
 // minimum and eq. (13)'s maximum are often attained by many candidates at once, and a fixed
-// first-of-equals rule would decide the flight (eq. 13 kept (-3, -3, -3) m/s). Here:
-//  - eq. (12): among the candidates whose min-max is within tie_tolerance of the best, the one
-//    whose worst value along a look-ahead is lowest: the command and each disturbance
-//    candidate held for `lookahead` seconds, the reduced model integrated with steps of tau
-//    (its first step is eq. 12's own point x + tau f), V read at every step; within the
-//    tolerance of that, the lowest worst V at the look-ahead's end (outside the kernel V is worst
-//    at every look-ahead's start, and only where a command leads tells them apart). What is
-//    still tied keeps the first in Table 4's order (current, lower, upper): what the aircraft has.
-//  - eq. (13): among the tied worst winds, the one that raises V most along the same look-ahead
-//    against the chosen command (adversarial), then at its end; then the first.
-// lookahead = 0 turns both off (plain eqs. 12/13 with the first-of-equals rule).
+// first-of-equals rule would decide the flight (eq. 13 kept (-3, -3, -3) m/s). The decision
+// is the solver's (solver/feedback.h), the same in process and on the kernel service:
+//  - kPaper: FeedbackRule::kLookahead. The candidates within screen_tolerance of eq. (12)'s
+//    min-max, ranked by the worst V along a look-ahead (the command and each wind held for
+//    `lookahead` s, Euler steps of tau), then by V at its end; what is still tied keeps the
+//    first in Table 4's order (current, lower, upper): what the aircraft has. Eq. (13): the
+//    tied wind that raises V most along the chosen command's look-ahead (adversarial).
+//  - kSafetyFilter (beyond the paper, the least-restrictive filter): FeedbackRule::kSafetyFilter
+//    around the caller's autopilot command, this controller keeping the hysteresis state.
+// lookahead = 0: plain eqs. (12)/(13), first of equals.
 //
-// Modes. kPaper: the above. kSafetyFilter (beyond the paper, the least-restrictive filter): a
-// nominal command (the caller's autopilot) is flown as long as the worst V along its own
-// look-ahead stays below -filter_margin; otherwise the kernel's paper-mode command takes over
-// until the nominal's look-ahead is back below -filter_release.
-//
-// The wind estimate (optional): added to the disturbance candidates as one more combination,
-// so eq. (12) also guards against the wind the aircraft meets (which at 12 m/s lies outside
-// the kernel's box).
+// The wind estimate (optional) is the policy's extra disturbance: eq. (12) also guards against
+// the wind the aircraft meets (which at 12 m/s lies outside the kernel's box).
 #ifndef VIAB_SIM_VIABILITY_VIABILITY_CONTROLLER_H_
 #define VIAB_SIM_VIABILITY_VIABILITY_CONTROLLER_H_
 
