@@ -323,13 +323,32 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds);
         if (aheads[a]) best_along = std::min(best_along, aheads[a]->worst_along());
       }
-      // Within tie_tolerance of the best: the lowest end, then the first in the given order.
+      // Within tie_tolerance of the best along: within tie_tolerance of the lowest end, the
+      // nearest to the nominal (the safety filter: the least intervention, since V, the worst
+      // normalised distance, says nothing of the axes that do not bind), else the first in the
+      // given order.
+      auto along_tied = [&](size_t a) {
+        return aheads[a] && aheads[a]->worst_along() <= best_along + p.tie_tolerance;
+      };
+      double best_end = kInf;
+      for (size_t a = 0; a < nu; ++a) {
+        if (along_tied(a)) best_end = std::min(best_end, aheads[a]->worst_end());
+      }
+      const std::vector<double> nominal = p.rule == FeedbackRule::kSafetyFilter
+                                              ? ClampedNominal(p, P)
+                                              : std::vector<double>();
+      auto distance = [&](size_t a) {
+        double sum = 0;
+        for (size_t j = 0; j < nominal.size(); ++j) {
+          const double range = P.upper(static_cast<int>(j)) - P.lower(static_cast<int>(j));
+          if (range > 0) sum += std::abs(d.control(a)[j] - nominal[j]) / range;
+        }
+        return sum;
+      };
       size_t top = nu;
       for (size_t a = 0; a < nu; ++a) {
-        if (!aheads[a] || aheads[a]->worst_along() > best_along + p.tie_tolerance) continue;
-        if (top == nu || aheads[a]->worst_end() < aheads[top]->worst_end() - p.tie_tolerance) {
-          top = a;
-        }
+        if (!along_tied(a) || aheads[a]->worst_end() > best_end + p.tie_tolerance) continue;
+        if (top == nu || distance(a) < distance(top)) top = a;
       }
       pick = top;
       r.lookahead_max = aheads[top]->worst_along();

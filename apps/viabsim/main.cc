@@ -4,7 +4,7 @@
 //
 //   viabsim --kernel KERNEL.h5 [--wind none|optimal|dryden:A ...] [--duration 100] [--seed 1]
 //           [-o DIR] [--perfect-measurements] [--tau 0.2] [--initial-h M --initial-v M/S]
-//           [--mode paper|safety-filter] [--lookahead 1.6] [--no-wind-estimation]
+//           [--mode paper|safety-filter] [--lookahead 2] [--no-wind-estimation]
 //   viabsim --server HOST:PORT --kernel NAME [--token T] ...   (the kernel service, gRPC)
 //
 // Exit status: 0 every flight stayed inside the kernel (V <= 0 along the whole path), 1 some

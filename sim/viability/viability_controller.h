@@ -51,7 +51,7 @@ struct ViabilityControllerConfig {
   double mu_lower = -7.5, mu_upper = 7.5;
   double delta_t_lower = 80.0, delta_t_upper = 100.0;
   ControllerMode mode = ControllerMode::kPaper;
-  double lookahead = 1.6;  // s, the ranking look-ahead and the filter's test (0: plain eqs.)
+  double lookahead = 2.0;  // s, the ranking look-ahead and the filter's test (0: plain eqs.)
   // V units: eq. (12)'s candidates this close to its min-max are ranked by the look-ahead.
   double screen_tolerance = 0.05;
   // V units: values this close count as equal. 1 % of the demo kernel's depth (V >= -0.29):

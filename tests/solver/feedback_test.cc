@@ -1,0 +1,274 @@
+// The feedback policies (solver/feedback.h) on the double integrator's kernel, against an
+// independent account of each rule written from the header's description.
+#include "solver/feedback.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "solver/solver.h"
+#include "tests/solver/test_specs.h"
+
+namespace viab {
+namespace {
+
+using testing::DoubleIntegratorJson;
+using testing::MustBuild;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Fixture {
+  Problem problem;
+  Kernel kernel;
+};
+const Fixture& DoubleIntegrator() {
+  static const Fixture* f = [] {
+    RegisterExampleModels();
+    auto* out = new Fixture{MustBuild(DoubleIntegratorJson(61)), {}};
+    absl::StatusOr<Kernel> k = Solve(out->problem);
+    EXPECT_TRUE(k.ok()) << k.status();
+    out->kernel = *std::move(k);
+    return out;
+  }();
+  return *f;
+}
+
+// Worst V along, and V at the end of, `steps` Euler steps of tau with u and v held.
+struct Rollout {
+  double along = -kInf, end = 0;
+};
+Rollout RollOut(const Fixture& f, std::vector<double> x, double u, double v, double tau,
+                int steps) {
+  Rollout r;
+  std::vector<double> dx(2);
+  for (int k = 0; k < steps; ++k) {
+    f.problem.model->Evaluate(x, std::vector<double>{u}, std::vector<double>{v},
+                              absl::MakeSpan(dx));
+    for (int i = 0; i < 2; ++i) x[i] += tau * dx[i];
+    r.end = f.kernel.Value(x);
+    r.along = std::max(r.along, r.end);
+  }
+  return r;
+}
+
+// The look-ahead rule written out exhaustively (no early stops), as the header describes it.
+double ExhaustiveLookahead(const Fixture& f, const std::vector<double>& x, double tau,
+                           const std::vector<double>& us, const std::vector<double>& vs,
+                           const FeedbackPolicy& p) {
+  const int steps = static_cast<int>(std::lround(p.lookahead / tau));
+  std::vector<double> minmax(us.size(), -kInf);
+  for (size_t a = 0; a < us.size(); ++a) {
+    for (double v : vs) minmax[a] = std::max(minmax[a], RollOut(f, x, us[a], v, tau, 1).along);
+  }
+  const double best = *std::min_element(minmax.begin(), minmax.end());
+  std::vector<Rollout> worst(us.size());
+  double best_along = kInf;
+  for (size_t a = 0; a < us.size(); ++a) {
+    if (minmax[a] > best + p.screen_tolerance) continue;
+    worst[a].end = -kInf;
+    for (double v : vs) {
+      const Rollout r = RollOut(f, x, us[a], v, tau, steps);
+      worst[a].along = std::max(worst[a].along, r.along);
+      worst[a].end = std::max(worst[a].end, r.end);
+    }
+    best_along = std::min(best_along, worst[a].along);
+  }
+  double best_end = kInf;
+  for (size_t a = 0; a < us.size(); ++a) {
+    if (minmax[a] > best + p.screen_tolerance) continue;
+    if (worst[a].along <= best_along + p.tie_tolerance) best_end = std::min(best_end, worst[a].end);
+  }
+  for (size_t a = 0; a < us.size(); ++a) {
+    if (minmax[a] > best + p.screen_tolerance) continue;
+    if (worst[a].along <= best_along + p.tie_tolerance &&
+        worst[a].end <= best_end + p.tie_tolerance) {
+      return us[a];
+    }
+  }
+  return NAN;
+}
+
+FeedbackPolicy Lookahead(double seconds) {
+  FeedbackPolicy p;
+  p.rule = FeedbackRule::kLookahead;
+  p.lookahead = seconds;
+  p.screen_tolerance = 0.05;
+  p.tie_tolerance = 0.003;
+  return p;
+}
+
+// The branch and bound (most promising first, each look-ahead stopped once it cannot win) picks
+// what the exhaustive rule picks, at 300 states on and off the kernel.
+TEST(FeedbackPolicyTest, LookaheadEqualsTheExhaustiveRule) {
+  const Fixture& f = DoubleIntegrator();
+  const std::vector<double> us = {-1.0, -0.5, 0.0, 0.5, 1.0}, vs = {-0.5, 0.0, 0.5};
+  const CandidateSet controls({us}), disturbances({vs});
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-1.1, 1.1);
+  int differs_from_plain = 0;
+  for (double seconds : {0.25, 0.5}) {
+    const FeedbackPolicy p = Lookahead(seconds);
+    for (int i = 0; i < 150; ++i) {
+      const std::vector<double> x = {d(rng), d(rng)};
+      absl::StatusOr<FeedbackResult> r =
+          ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, &disturbances, &p);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_EQ(r->u[0], ExhaustiveLookahead(f, x, 0.05, us, vs, p)) << x[0] << " " << x[1];
+      absl::StatusOr<FeedbackResult> plain =
+          ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, &disturbances);
+      ASSERT_TRUE(plain.ok());
+      differs_from_plain += plain->u[0] != r->u[0];
+      EXPECT_GE(r->tied_controls, 1);
+    }
+  }
+  // The rule is not the plain one in disguise.
+  EXPECT_GT(differs_from_plain, 0);
+}
+
+// The filter flies the nominal while its look-ahead stays below -margin, hands back only below
+// -release (the hysteresis the caller passes in), and when it overrides, chooses among equally
+// ranked commands the one nearest the nominal.
+TEST(FeedbackPolicyTest, SafetyFilterHysteresisAndLeastIntervention) {
+  const Fixture& f = DoubleIntegrator();
+  const CandidateSet controls({{-1.0, 0.0, 1.0}});
+  const std::vector<double> x = {0.2, 0.1};
+  FeedbackPolicy p = Lookahead(0.5);
+  p.rule = FeedbackRule::kSafetyFilter;
+  p.nominal = {0.3};
+  double worst = -kInf;  // the nominal's own look-ahead
+  for (double v : {-0.5, 0.5}) worst = std::max(worst, RollOut(f, x, 0.3, v, 0.05, 10).along);
+  ASSERT_LT(worst, 0.0);
+  p.filter_margin = -worst - 0.01;  // flies while not overriding
+  p.filter_release = -worst + 0.01;  // but does not hand back while overriding
+  absl::StatusOr<FeedbackResult> r =
+      ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_FALSE(r->overriding);
+  EXPECT_EQ(r->u, p.nominal);
+  EXPECT_NEAR(r->lookahead_max, worst, 1e-12);
+  p.overriding = true;
+  r = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->overriding);
+  EXPECT_NE(r->u, p.nominal);
+
+  // Forced to override with every command tied: the nearest to the nominal.
+  p.filter_margin = p.filter_release = 10;
+  p.tie_tolerance = 10;
+  p.screen_tolerance = 10;
+  for (const auto& [nominal, expected] : {std::pair{0.3, 0.0}, {0.8, 1.0}, {-0.7, -1.0}}) {
+    p.nominal = {nominal};
+    r = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);
+    ASSERT_TRUE(r.ok());
+    EXPECT_TRUE(r->overriding);
+    EXPECT_EQ(r->u[0], expected) << nominal;
+  }
+  // A nominal beyond the candidates' range is clamped into it.
+  p.filter_margin = p.filter_release = -10;
+  p.nominal = {7.0};
+  r = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->overriding);
+  EXPECT_EQ(r->u[0], 1.0);
+}
+
+// An extra disturbance joins eq. (12)'s candidates only: the attained min-max can only rise,
+// and eq. (13)'s answer stays one of the game's own disturbances.
+TEST(FeedbackPolicyTest, ExtraDisturbanceJoinsEquationTwelveOnly) {
+  const Fixture& f = DoubleIntegrator();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> d(-1.0, 1.0);
+  FeedbackPolicy with;
+  with.extra_disturbance = {2.0};  // four times the game's bound
+  for (int i = 0; i < 50; ++i) {
+    const std::vector<double> x = {d(rng), d(rng)};
+    absl::StatusOr<FeedbackResult> a = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05);
+    absl::StatusOr<FeedbackResult> b =
+        ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, nullptr, nullptr, &with);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_GE(b->minmax, a->minmax - 1e-12);
+    EXPECT_EQ(std::abs(b->v[0]), 0.5);
+    EXPECT_EQ(b->maxmin, a->maxmin);
+  }
+}
+
+TEST(FeedbackPolicyTest, BadPoliciesAreRefusedByName) {
+  const Fixture& f = DoubleIntegrator();
+  const std::vector<double> x = {0.0, 0.0};
+  struct Case {
+    FeedbackPolicy policy;
+    const char* field;
+  };
+  std::vector<Case> cases;
+  cases.push_back({Lookahead(0.0), "policy.lookahead"});
+  cases.push_back({Lookahead(NAN), "policy.lookahead"});
+  FeedbackPolicy screen = Lookahead(0.5);
+  screen.screen_tolerance = -1;
+  cases.push_back({screen, "policy.screen_tolerance"});
+  FeedbackPolicy tie = Lookahead(0.5);
+  tie.tie_tolerance = INFINITY;
+  cases.push_back({tie, "policy.tie_tolerance"});
+  FeedbackPolicy filter = Lookahead(0.5);
+  filter.rule = FeedbackRule::kSafetyFilter;
+  cases.push_back({filter, "policy.nominal"});  // none given
+  filter.nominal = {NAN};
+  cases.push_back({filter, "policy.nominal[0]"});
+  filter.nominal = {0.0};
+  filter.filter_margin = 0.5;
+  filter.filter_release = 0.1;
+  cases.push_back({filter, "policy.filter_margin/filter_release"});
+  FeedbackPolicy plain;
+  plain.nominal = {0.0};
+  cases.push_back({plain, "policy.nominal"});  // only the filter takes one
+  FeedbackPolicy extra;
+  extra.extra_disturbance = {0.1, 0.2};
+  cases.push_back({extra, "policy.extra_disturbance"});
+  for (const Case& c : cases) {
+    absl::StatusOr<FeedbackResult> r =
+        ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, nullptr, nullptr, &c.policy);
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << c.field;
+    EXPECT_NE(r.status().message().find(c.field), std::string::npos) << r.status();
+  }
+}
+
+TEST(FeedbackPolicyTest, ProtoRoundTripAndRuleNames) {
+  FeedbackPolicy p = Lookahead(1.5);
+  p.rule = FeedbackRule::kSafetyFilter;
+  p.nominal = {0.25};
+  p.filter_margin = 0.01;
+  p.filter_release = 0.02;
+  p.overriding = true;
+  p.extra_disturbance = {0.1};
+  absl::StatusOr<FeedbackPolicy> back = FeedbackPolicyFromProto(FeedbackPolicyToProto(p));
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->rule, p.rule);
+  EXPECT_EQ(back->lookahead, p.lookahead);
+  EXPECT_EQ(back->screen_tolerance, p.screen_tolerance);
+  EXPECT_EQ(back->tie_tolerance, p.tie_tolerance);
+  EXPECT_EQ(back->nominal, p.nominal);
+  EXPECT_EQ(back->filter_margin, p.filter_margin);
+  EXPECT_EQ(back->filter_release, p.filter_release);
+  EXPECT_EQ(back->overriding, p.overriding);
+  EXPECT_EQ(back->extra_disturbance, p.extra_disturbance);
+  // Unset levels take the defaults; an unknown rule is refused.
+  v1::FeedbackPolicy empty;
+  absl::StatusOr<FeedbackPolicy> d = FeedbackPolicyFromProto(empty);
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->rule, FeedbackRule::kPlain);
+  EXPECT_EQ(d->filter_margin, FeedbackPolicy().filter_margin);
+  empty.set_rule(static_cast<v1::FeedbackRule>(9));
+  EXPECT_FALSE(FeedbackPolicyFromProto(empty).ok());
+  for (FeedbackRule rule :
+       {FeedbackRule::kPlain, FeedbackRule::kLookahead, FeedbackRule::kSafetyFilter}) {
+    absl::StatusOr<FeedbackRule> parsed = ParseFeedbackRule(FeedbackRuleName(rule));
+    ASSERT_TRUE(parsed.ok());
+    EXPECT_EQ(*parsed, rule);
+  }
+  EXPECT_FALSE(ParseFeedbackRule("greedy").ok());
+}
+
+}  // namespace
+}  // namespace viab
