@@ -334,9 +334,8 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       for (size_t a = 0; a < nu; ++a) {
         if (along_tied(a)) best_end = std::min(best_end, aheads[a]->worst_end());
       }
-      const std::vector<double> nominal = p.rule == FeedbackRule::kSafetyFilter
-                                              ? ClampedNominal(p, P)
-                                              : std::vector<double>();
+      const std::vector<double> nominal =
+          p.rule == FeedbackRule::kSafetyFilter ? ClampedNominal(p, P) : std::vector<double>();
       auto distance = [&](size_t a) {
         double sum = 0;
         for (size_t j = 0; j < nominal.size(); ++j) {

@@ -5,7 +5,6 @@
 #include <string>
 
 #include "absl/status/status.h"
-
 #include "sim/aircraft/eigen.h"
 
 namespace viab::sim {

@@ -11,8 +11,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<ReducedAircraft>> ReducedAircraft::Create(
-    const Parameters& given) {
+absl::StatusOr<std::unique_ptr<ReducedAircraft>> ReducedAircraft::Create(const Parameters& given) {
   absl::StatusOr<Parameters> p = MergeParameters(
       "reduced_aircraft", {{"gain_scale", 1.0}, {"k_alpha", 0.0}, {"k_mu", 0.0}}, given);
   if (!p.ok()) return p.status();

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
   }
   const std::string dir = argv[1];
   viab::aircraft::Aircraft plane;
-  absl::StatusOr<viab::aircraft::GainSchedule> schedule = viab::aircraft::GainSchedule::Build(plane);
+  absl::StatusOr<viab::aircraft::GainSchedule> schedule =
+      viab::aircraft::GainSchedule::Build(plane);
   if (!schedule.ok()) {
     std::fprintf(stderr, "viab_plot_gains: %s\n", std::string(schedule.status().message()).c_str());
     return 1;

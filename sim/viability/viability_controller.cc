@@ -50,6 +50,35 @@ std::array<double, 7> KernelCoordinates(const aircraft::ReducedState& x) {
           x.delta_t * 100.0};
 }
 
+const std::array<Variable, 7>& ReducedAircraftAxes() {
+  static const std::array<Variable, 7> axes = {{{"h", "m"},
+                                                {"V_K", "m/s"},
+                                                {"gamma_K", "deg"},
+                                                {"chi_K", "deg"},
+                                                {"alpha_K", "deg"},
+                                                {"mu_K", "deg"},
+                                                {"delta_T", "%"}}};
+  return axes;
+}
+
+absl::Status CheckReducedAircraftAxes(const KernelOracle& kernel) {
+  const std::vector<Variable>& states = kernel.states();
+  const std::array<Variable, 7>& want = ReducedAircraftAxes();
+  if (states.size() != want.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        kernel.Describe(), ": the viability controller needs the 7-state reduced aircraft kernel (",
+        want[0].name, ", ", want[1].name, ", ...), this one has ", states.size(), " states"));
+  }
+  for (size_t i = 0; i < want.size(); ++i) {
+    if (states[i].name != want[i].name || states[i].unit != want[i].unit) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          kernel.Describe(), ": axis ", i, " is '", states[i].name, "' (", states[i].unit,
+          "), the viability controller needs '", want[i].name, "' (", want[i].unit, ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<ViabilityController> ViabilityController::Create(
     const ViabilityControllerConfig& c, std::shared_ptr<KernelOracle> kernel) {
   if (kernel == nullptr) return absl::InvalidArgumentError("kernel: none given");
@@ -89,13 +118,7 @@ absl::StatusOr<ViabilityController> ViabilityController::Create(
                                                      " and ", b.upper));
     }
   }
-  if (kernel->states().size() != 7) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(kernel->Describe(),
-                     ": the viability controller needs the 7-state reduced "
-                     "aircraft kernel, this one has ",
-                     kernel->states().size(), " states"));
-  }
+  if (absl::Status s = CheckReducedAircraftAxes(*kernel); !s.ok()) return s;
   return ViabilityController(c, std::move(kernel));
 }
 

@@ -65,6 +65,13 @@ struct ViabilityControllerConfig {
 // delta_T %) of a state in SI units and radians (beta_K is not a kernel state).
 std::array<double, 7> KernelCoordinates(const aircraft::ReducedState& x);
 
+// The kernel axes KernelCoordinates fills, by name and unit, in order.
+const std::array<Variable, 7>& ReducedAircraftAxes();
+
+// OK when the kernel's axes are ReducedAircraftAxes(); otherwise an error naming the first
+// axis that differs (a 7-D kernel of another game is refused, not read by position).
+absl::Status CheckReducedAircraftAxes(const KernelOracle& kernel);
+
 // A command in SI units and radians.
 struct ControlCommand {
   double alpha_k_c = 0, mu_k_c = 0;  // rad

@@ -4,7 +4,6 @@
 #include <string>
 
 #include "absl/status/status.h"
-
 #include "sim/aircraft/eigen.h"
 
 namespace viab::sim {

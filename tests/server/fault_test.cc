@@ -32,25 +32,26 @@ using client::ClientOptions;
 using client::ViabClient;
 using testing::ServerProcess;
 
-v1::ProblemSpec Spec(int nodes, uint64_t max_iterations) {
+// The helpers return their failures; each caller ASSERTs on them (a failed StatusOr is never
+// dereferenced, so a broken fixture fails its test instead of crashing the binary).
+absl::StatusOr<v1::ProblemSpec> Spec(int nodes, uint64_t max_iterations) {
   absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(
       testing::ReadFile(std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
-  EXPECT_TRUE(spec.ok()) << spec.status();
+  if (!spec.ok()) return spec.status();
   for (v1::Axis& a : *spec->mutable_axes()) a.set_nodes(nodes);
   if (max_iterations > 0) {
     spec->mutable_solver()->set_max_iterations(max_iterations);
     spec->mutable_solver()->set_tolerance(1e-12);
   }
-  return *spec;
+  return spec;
 }
 
-std::unique_ptr<ViabClient> Connect(const std::string& target, double timeout = 10) {
+absl::StatusOr<std::unique_ptr<ViabClient>> Connect(const std::string& target,
+                                                    double timeout = 10) {
   ClientOptions o;
   o.target = target;
   o.timeout_seconds = timeout;
-  auto c = ViabClient::Connect(o);
-  EXPECT_TRUE(c.ok()) << c.status();
-  return *std::move(c);
+  return ViabClient::Connect(o);
 }
 
 v1::Job WaitFinal(ViabClient& c, const std::string& id, double seconds) {
@@ -93,14 +94,18 @@ TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
   const std::string store = testing::TempDir("fault-write");
   ServerProcess server(store, {"--threads", "2", "--checkpoint-every", "600"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  auto c = Connect(server.target());
+  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  std::unique_ptr<ViabClient> c = *std::move(connected);
 
   // inotify sees the temporary the moment WriteKernel creates it; writing and fsyncing
   // 5.8 MB takes far longer than the kill, so the process dies with the file half written.
   const int in = inotify_init1(IN_CLOEXEC | IN_NONBLOCK);
   ASSERT_GE(in, 0);
   ASSERT_GE(inotify_add_watch(in, store.c_str(), IN_CREATE), 0);
-  auto job = c->SubmitSolve(Spec(1201, 5), "big");
+  absl::StatusOr<v1::ProblemSpec> spec = Spec(1201, 5);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  auto job = c->SubmitSolve(*spec, "big");
   ASSERT_TRUE(job.ok()) << job.status();
   std::string temp;
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -137,7 +142,9 @@ TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
               static_cast<unsigned long long>(half_bytes));
 
   ASSERT_TRUE(server.Start()) << server.Log();
-  c = Connect(server.target());
+  connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  c = *std::move(connected);
   EXPECT_FALSE(fs::exists(temp)) << "the temporary was not cleaned up";
   EXPECT_NE(server.Log().find("event=temporary_removed"), std::string::npos) << server.Log();
   auto list = c->ListKernels();
@@ -160,8 +167,12 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   const std::string store = testing::TempDir("fault-corrupt");
   ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  auto c = Connect(server.target());
-  auto job = c->SubmitSolve(Spec(201, 0), "di");
+  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  std::unique_ptr<ViabClient> c = *std::move(connected);
+  absl::StatusOr<v1::ProblemSpec> spec = Spec(201, 0);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  auto job = c->SubmitSolve(*spec, "di");
   ASSERT_TRUE(job.ok()) << job.status();
   ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
   const std::string good = testing::ReadFile(store + "/di.h5");
@@ -199,7 +210,9 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   // And on a fresh start: the same refusals, the good kernel served.
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   ASSERT_TRUE(server.Start()) << server.Log();
-  c = Connect(server.target());
+  connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  c = *std::move(connected);
   list = c->ListKernels();
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->size(), 1u);
@@ -214,8 +227,12 @@ TEST(Faults, RestartUnderQueryLoad) {
   ServerProcess server(store, {"--threads", "2"});
   ASSERT_TRUE(server.Start()) << server.Log();
   {
-    auto c = Connect(server.target());
-    auto job = c->SubmitSolve(Spec(101, 0), "di");
+    absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+    ASSERT_TRUE(connected.ok()) << connected.status();
+    std::unique_ptr<ViabClient> c = *std::move(connected);
+    absl::StatusOr<v1::ProblemSpec> spec = Spec(101, 0);
+    ASSERT_TRUE(spec.ok()) << spec.status();
+    auto job = c->SubmitSolve(*spec, "di");
     ASSERT_TRUE(job.ok()) << job.status();
     ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
   }
@@ -231,7 +248,12 @@ TEST(Faults, RestartUnderQueryLoad) {
   for (int t = 0; t < kClients; ++t) {
     clients.emplace_back([&, t] {
       // Short deadlines: a call to a dead server fails fast instead of hanging.
-      auto mine = Connect(target, 1.0);
+      absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(target, 1.0);
+      if (!connected.ok()) {
+        ADD_FAILURE() << connected.status();
+        return;
+      }
+      std::unique_ptr<ViabClient> mine = *std::move(connected);
       std::mt19937 rng(t);
       std::uniform_real_distribution<double> d(-1, 1);
       while (!stop.load()) {

@@ -506,11 +506,13 @@ TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
     req.set_id(id);
     auto reader = stub->WatchJob(&ctx, req);
     v1::Job j;
-    const auto t0 = std::chrono::steady_clock::now();
     while (reader->Read(&j)) {
     }
     EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
+    // The deadline ended the watch, not the job: it is still running.
+    absl::StatusOr<v1::Job> after = c->GetJob(id);
+    ASSERT_TRUE(after.ok()) << after.status();
+    EXPECT_EQ(after->state(), v1::RUNNING);
   }
 
   // kill -9 once a checkpoint exists.

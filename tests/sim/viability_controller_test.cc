@@ -312,6 +312,30 @@ TEST(ViabilityControllerTest, RefusesBadConfigurationsAndKernels) {
   c = ViabilityController::Create({}, SolveKernel(kDoubleIntegrator));
   EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(c.status().message().find("7-state"), std::string::npos) << c.status();
+
+  // A 7-state kernel of another game is refused by its axis' name, not read by position.
+  constexpr char kChain[] = R"({"name": "chain", "model": "linear_chain",
+    "parameters": {"states": 7},
+    "axes": [{"name": "x0", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x1", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x2", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x3", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x4", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x5", "unit": "1", "lower": -1, "upper": 1, "nodes": 3},
+             {"name": "x6", "unit": "1", "lower": -1, "upper": 1, "nodes": 3}],
+    "controls": [{"name": "u0", "unit": "1", "lower": -1, "upper": 1, "count": 2},
+                 {"name": "u1", "unit": "1", "lower": -1, "upper": 1, "count": 2},
+                 {"name": "u2", "unit": "1", "lower": -1, "upper": 1, "count": 2}],
+    "disturbances": [{"name": "v0", "unit": "1", "lower": -0.1, "upper": 0.1, "count": 2},
+                     {"name": "v1", "unit": "1", "lower": -0.1, "upper": 0.1, "count": 2},
+                     {"name": "v2", "unit": "1", "lower": -0.1, "upper": 0.1, "count": 2}],
+    "solver": {"max_iterations": 2}})";
+  std::shared_ptr<KernelOracle> chain = SolveKernel(kChain);
+  ASSERT_NE(chain, nullptr);
+  c = ViabilityController::Create({}, chain);
+  EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(c.status().message().find("axis 0 is 'x0' (1)"), std::string::npos) << c.status();
+  EXPECT_NE(c.status().message().find("needs 'h' (m)"), std::string::npos) << c.status();
 }
 
 TEST(ViabilityControllerTest, OracleRefusesNonFiniteAndWrongSizedStates) {

@@ -141,7 +141,7 @@ TEST(FeedbackPolicyTest, SafetyFilterHysteresisAndLeastIntervention) {
   double worst = -kInf;  // the nominal's own look-ahead
   for (double v : {-0.5, 0.5}) worst = std::max(worst, RollOut(f, x, 0.3, v, 0.05, 10).along);
   ASSERT_LT(worst, 0.0);
-  p.filter_margin = -worst - 0.01;  // flies while not overriding
+  p.filter_margin = -worst - 0.01;   // flies while not overriding
   p.filter_release = -worst + 0.01;  // but does not hand back while overriding
   absl::StatusOr<FeedbackResult> r =
       ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);

@@ -1,5 +1,4 @@
 // Queries on a kernel (interpolation, feedback) and the kernel file.
-#include "solver/feedback.h"
 #include "solver/kernel.h"
 
 #include <unistd.h>
@@ -10,6 +9,7 @@
 #include <fstream>
 
 #include "gtest/gtest.h"
+#include "solver/feedback.h"
 #include "solver/kernel_io.h"
 #include "solver/slice.h"
 #include "solver/solver.h"
