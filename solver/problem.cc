@@ -200,27 +200,12 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
   return n * per_node;
 }
 
-absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
-                                     const ModelRegistry& registry) {
-  Problem p;
-  p.spec = spec;
-  p.name = spec.name();
-  if (spec.model().empty()) return InvalidArgumentError("model: missing (the model's name)");
-  p.model_name = spec.model();
-  for (const auto& [k, v] : spec.parameters()) p.parameters[k] = v;
-  absl::StatusOr<std::unique_ptr<Dynamics>> model = registry.Create(spec.model(), p.parameters);
-  if (!model.ok()) return model.status();
-  p.model = std::shared_ptr<const Dynamics>(std::move(*model));
-  const Dynamics& m = *p.model;
+namespace {
 
+// The grid of the spec's axes: names checked against the model's states, units converted to
+// the model's, bounds and node counts checked.
+absl::StatusOr<Grid> GridFromSpec(const viab::v1::ProblemSpec& spec, const Dynamics& m) {
   const auto& states = m.states();
-  if (spec.axes_size() != static_cast<int>(states.size())) {
-    return InvalidArgumentError(StrCat("axes: model '", spec.model(), "' has ", states.size(),
-                                       " states, the spec gives ", spec.axes_size(), " axes"));
-  }
-  if (states.size() > kMaxStates) {
-    return InvalidArgumentError(StrCat("axes: at most ", kMaxStates, " states are supported"));
-  }
   std::vector<GridAxis> axes;
   double nodes = 1;
   for (int i = 0; i < spec.axes_size(); ++i) {
@@ -269,28 +254,13 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
     }
     axes.push_back(g);
   }
-  p.grid = Grid(std::move(axes));
+  return Grid(std::move(axes));
+}
 
-  absl::StatusOr<CandidateSet> controls =
-      BuildSet("controls", spec.controls(), m.controls(), &m, spec.model());
-  if (!controls.ok()) return controls.status();
-  p.controls = *std::move(controls);
-  absl::StatusOr<CandidateSet> disturbances =
-      BuildSet("disturbances", spec.disturbances(), m.disturbances(), nullptr, spec.model());
-  if (!disturbances.ok()) return disturbances.status();
-  p.disturbances = *std::move(disturbances);
-
-  // Hold candidates resolve inside the model, so that every scheme evaluates them alike.
-  if (p.controls.has_hold()) p.model = std::make_shared<HoldingDynamics>(p.model, p.controls);
-
-  p.model_constraint = spec.constraint() == viab::v1::MODEL;
-  if (p.model_constraint && !m.has_constraint()) {
-    return InvalidArgumentError(
-        StrCat("constraint: model '", spec.model(), "' has no constraint function of its own"));
-  }
-
-  const viab::v1::SolverOptions& o = spec.solver();
-  SolverSettings& s = p.settings;
+// The solver's settings from the spec's options (every field checked, the field named).
+absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o,
+                                                bool model_constraint) {
+  SolverSettings s;
   switch (o.algorithm()) {
     case viab::v1::OUTER:
       s.algorithm = AlgorithmKind::kOuter;
@@ -302,7 +272,7 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
       s.algorithm = AlgorithmKind::kUpwind;
   }
   if (s.algorithm != AlgorithmKind::kUpwind) {
-    absl::Status st = CheckKernelAlgorithm(o, p.model_constraint);
+    absl::Status st = CheckKernelAlgorithm(o, model_constraint);
     if (!st.ok()) return st;
   }
   s.scheme = o.scheme() == viab::v1::REFERENCE ? SchemeKind::kReference : SchemeKind::kFast;
@@ -365,6 +335,59 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (o.memory_budget_mib() > 0) s.memory_budget_bytes = o.memory_budget_mib() << 20;
   if (o.threads() > 1024) return InvalidArgumentError("solver.threads: at most 1024");
   s.threads = static_cast<int>(o.threads());
+
+  return s;
+}
+
+}  // namespace
+
+absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
+                                     const ModelRegistry& registry) {
+  Problem p;
+  p.spec = spec;
+  p.name = spec.name();
+  if (spec.model().empty()) return InvalidArgumentError("model: missing (the model's name)");
+  p.model_name = spec.model();
+  for (const auto& [k, v] : spec.parameters()) p.parameters[k] = v;
+  absl::StatusOr<std::unique_ptr<Dynamics>> model = registry.Create(spec.model(), p.parameters);
+  if (!model.ok()) return model.status();
+  p.model = std::shared_ptr<const Dynamics>(std::move(*model));
+  const Dynamics& m = *p.model;
+
+  const auto& states = m.states();
+  if (spec.axes_size() != static_cast<int>(states.size())) {
+    return InvalidArgumentError(StrCat("axes: model '", spec.model(), "' has ", states.size(),
+                                       " states, the spec gives ", spec.axes_size(), " axes"));
+  }
+  if (states.size() > kMaxStates) {
+    return InvalidArgumentError(StrCat("axes: at most ", kMaxStates, " states are supported"));
+  }
+  absl::StatusOr<Grid> grid = GridFromSpec(spec, m);
+  if (!grid.ok()) return grid.status();
+  p.grid = *std::move(grid);
+
+  absl::StatusOr<CandidateSet> controls =
+      BuildSet("controls", spec.controls(), m.controls(), &m, spec.model());
+  if (!controls.ok()) return controls.status();
+  p.controls = *std::move(controls);
+  absl::StatusOr<CandidateSet> disturbances =
+      BuildSet("disturbances", spec.disturbances(), m.disturbances(), nullptr, spec.model());
+  if (!disturbances.ok()) return disturbances.status();
+  p.disturbances = *std::move(disturbances);
+
+  // Hold candidates resolve inside the model, so that every scheme evaluates them alike.
+  if (p.controls.has_hold()) p.model = std::make_shared<HoldingDynamics>(p.model, p.controls);
+
+  p.model_constraint = spec.constraint() == viab::v1::MODEL;
+  if (p.model_constraint && !m.has_constraint()) {
+    return InvalidArgumentError(
+        StrCat("constraint: model '", spec.model(), "' has no constraint function of its own"));
+  }
+
+  absl::StatusOr<SolverSettings> settings = SettingsFromSpec(spec.solver(), p.model_constraint);
+  if (!settings.ok()) return settings.status();
+  p.settings = *std::move(settings);
+  const SolverSettings& s = p.settings;
 
   const uint64_t need = MinimumSolverMemory(p);
   if (need > s.memory_budget_bytes) {

@@ -68,3 +68,11 @@ if(TARGET viab_solver_mpi AND MPIEXEC_EXECUTABLE)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(server_launcher_mpi PROPERTIES LABELS "server;mpi" TIMEOUT 180)
 endif()
+
+# The server's pieces on their own: kernel store, job store (SQLite file), metrics and its
+# HTTP listener on loopback.
+add_executable(store_test store_test.cc)
+target_link_libraries(store_test PRIVATE viab_server GTest::gtest_main viab_warnings)
+target_compile_definitions(store_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                              VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(store_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
