@@ -1,4 +1,5 @@
 include(GoogleTest)
+add_subdirectory(base)
 add_subdirectory(solver)
 add_subdirectory(plot)
 add_subdirectory(cli)
