@@ -25,7 +25,7 @@ add_library(viab_solver
 target_include_directories(viab_solver PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span
-  PRIVATE OpenMP::OpenMP_CXX HDF5::HDF5 ZLIB::ZLIB viab_warnings viab_optimise)
+  PRIVATE viab_base OpenMP::OpenMP_CXX HDF5::HDF5 ZLIB::ZLIB viab_warnings viab_optimise)
 
 # The 16-lane vector type only crosses functions inside fast_scheme.cc (anonymous namespace), so
 # GCC's note that its ABI differs without AVX-512 (builds without -march=native, e.g. the fuzz

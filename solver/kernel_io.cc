@@ -13,6 +13,8 @@
 #include <mutex>
 
 #include "absl/strings/str_cat.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 
 namespace viab {
 namespace {
@@ -322,16 +324,6 @@ bool WriteFile(const Kernel& k, const std::string& path) {
   return ok && H5Fflush(f, H5F_SCOPE_GLOBAL) >= 0;
 }
 
-absl::Status SyncPath(const std::string& path, bool directory) {
-  const int fd = open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) return absl::InternalError(absl::StrCat("open ", path, ": ", std::strerror(errno)));
-  const int rc = fsync(fd);
-  const int err = errno;
-  close(fd);
-  if (rc != 0) return absl::InternalError(absl::StrCat("fsync ", path, ": ", std::strerror(err)));
-  return absl::OkStatus();
-}
-
 // --- reading ---------------------------------------------------------------------------
 
 absl::StatusOr<std::string> ReadStringAttr(hid_t obj, const char* name) {
@@ -391,16 +383,15 @@ template <typename T>
 absl::StatusOr<std::vector<T>> ReadArray(hid_t loc, const char* name, hid_t mem_type) {
   Handle ds(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose);
   if (!ds.ok()) return absl::DataLossError(absl::StrCat("missing dataset '", name, "'"));
-  absl::StatusOr<std::vector<hsize_t>> dims = Dims(ds.get());
-  if (!dims.ok()) return dims.status();
+  ASSIGN_OR_RETURN(const std::vector<hsize_t> dims, Dims(ds.get()));
   hsize_t count = 1;
-  for (hsize_t d : *dims) {
+  for (hsize_t d : dims) {
     if (d != 0 && count > ~hsize_t{0} / d) {
       return absl::DataLossError(absl::StrCat("dataset '", name, "': size overflows"));
     }
     count *= d;
   }
-  if (absl::Status s = CheckStored(ds.get(), count, sizeof(T), name); !s.ok()) return s;
+  RETURN_IF_ERROR(CheckStored(ds.get(), count, sizeof(T), name));
   std::vector<T> out(count);
   if (count > 0 && H5Dread(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
     return absl::DataLossError(absl::StrCat("cannot read dataset '", name, "'"));
@@ -416,10 +407,9 @@ absl::StatusOr<std::vector<std::string>> ReadStrings(hid_t loc, const char* name
     return absl::DataLossError(absl::StrCat("dataset '", name, "' is not fixed strings"));
   }
   const size_t width = H5Tget_size(type.get());
-  absl::StatusOr<std::vector<hsize_t>> dims = Dims(ds.get());
-  if (!dims.ok()) return dims.status();
-  const hsize_t count = dims->empty() ? 1 : (*dims)[0];
-  if (absl::Status s = CheckStored(ds.get(), count, width, name); !s.ok()) return s;
+  ASSIGN_OR_RETURN(const std::vector<hsize_t> dims, Dims(ds.get()));
+  const hsize_t count = dims.empty() ? 1 : dims[0];
+  RETURN_IF_ERROR(CheckStored(ds.get(), count, width, name));
   std::vector<char> buf(width * count + 1, '\0');
   if (count > 0 && H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) {
     return absl::DataLossError(absl::StrCat("cannot read dataset '", name, "'"));
@@ -433,27 +423,22 @@ absl::StatusOr<std::vector<std::string>> ReadStrings(hid_t loc, const char* name
   return out;
 }
 
-#define VIAB_ASSIGN(lhs, expr)                  \
-  auto lhs##_or = (expr);                       \
-  if (!lhs##_or.ok()) return lhs##_or.status(); \
-  auto lhs = *std::move(lhs##_or)
-
 absl::StatusOr<Kernel> ReadFile(hid_t f) {
   Kernel k;
-  VIAB_ASSIGN(format, ReadStringAttr(f, "format"));
+  ASSIGN_OR_RETURN(auto format, ReadStringAttr(f, "format"));
   if (format != kKernelFormat) {
     return absl::DataLossError(absl::StrCat("not a Viab kernel (format '", format, "')"));
   }
-  VIAB_ASSIGN(version, ReadScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(auto version, ReadScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32));
   if (version != kKernelFormatVersion) {
     return absl::DataLossError(absl::StrCat("kernel format version ", version,
                                             " is not supported (this build reads ",
                                             kKernelFormatVersion, ")"));
   }
-  VIAB_ASSIGN(name, ReadStringAttr(f, "name"));
-  VIAB_ASSIGN(model, ReadStringAttr(f, "model"));
-  VIAB_ASSIGN(complete, ReadScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32));
-  VIAB_ASSIGN(spec_json, ReadStringAttr(f, "spec_json"));
+  ASSIGN_OR_RETURN(auto name, ReadStringAttr(f, "name"));
+  ASSIGN_OR_RETURN(auto model, ReadStringAttr(f, "model"));
+  ASSIGN_OR_RETURN(auto complete, ReadScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(auto spec_json, ReadStringAttr(f, "spec_json"));
   k.name = name;
   k.model = model;
   k.complete = complete != 0;
@@ -461,12 +446,12 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
 
   Handle axes(H5Gopen2(f, "axes", H5P_DEFAULT), H5Gclose);
   if (!axes.ok()) return absl::DataLossError("missing group 'axes'");
-  VIAB_ASSIGN(names, ReadStrings(axes.get(), "names"));
-  VIAB_ASSIGN(units, ReadStrings(axes.get(), "units"));
-  VIAB_ASSIGN(boundary, ReadStrings(axes.get(), "boundary"));
-  VIAB_ASSIGN(lower, ReadArray<double>(axes.get(), "lower", H5T_NATIVE_DOUBLE));
-  VIAB_ASSIGN(upper, ReadArray<double>(axes.get(), "upper", H5T_NATIVE_DOUBLE));
-  VIAB_ASSIGN(nodes, ReadArray<int32_t>(axes.get(), "nodes", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(auto names, ReadStrings(axes.get(), "names"));
+  ASSIGN_OR_RETURN(auto units, ReadStrings(axes.get(), "units"));
+  ASSIGN_OR_RETURN(auto boundary, ReadStrings(axes.get(), "boundary"));
+  ASSIGN_OR_RETURN(auto lower, ReadArray<double>(axes.get(), "lower", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto upper, ReadArray<double>(axes.get(), "upper", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto nodes, ReadArray<int32_t>(axes.get(), "nodes", H5T_NATIVE_INT32));
   const size_t n = names.size();
   if (n == 0 || n > kMaxStates || units.size() != n || boundary.size() != n || lower.size() != n ||
       upper.size() != n || nodes.size() != n) {
@@ -502,11 +487,11 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   {
     Handle ds(H5Dopen2(f, "value", H5P_DEFAULT), H5Dclose);
     if (!ds.ok()) return absl::DataLossError("missing dataset 'value'");
-    VIAB_ASSIGN(dims, Dims(ds.get()));
+    ASSIGN_OR_RETURN(auto dims, Dims(ds.get()));
     bool shape_ok = dims.size() == n;
     for (size_t i = 0; shape_ok && i < n; ++i) shape_ok = dims[i] == static_cast<hsize_t>(nodes[i]);
     if (!shape_ok) return absl::DataLossError("value: shape does not match the axes");
-    VIAB_ASSIGN(crc, ReadScalarAttr<uint32_t>(ds.get(), "crc32", H5T_NATIVE_UINT32));
+    ASSIGN_OR_RETURN(auto crc, ReadScalarAttr<uint32_t>(ds.get(), "crc32", H5T_NATIVE_UINT32));
     if (absl::Status s =
             CheckStored(ds.get(), static_cast<hsize_t>(k.grid.size()), sizeof(float), "value");
         !s.ok()) {
@@ -523,8 +508,9 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
 
   Handle model_group(H5Gopen2(f, "model", H5P_DEFAULT), H5Gclose);
   if (!model_group.ok()) return absl::DataLossError("missing group 'model'");
-  VIAB_ASSIGN(pnames, ReadStrings(model_group.get(), "parameter_names"));
-  VIAB_ASSIGN(pvalues, ReadArray<double>(model_group.get(), "parameter_values", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto pnames, ReadStrings(model_group.get(), "parameter_names"));
+  ASSIGN_OR_RETURN(auto pvalues,
+                   ReadArray<double>(model_group.get(), "parameter_values", H5T_NATIVE_DOUBLE));
   if (pnames.size() != pvalues.size() &&
       !(pvalues.empty() && pnames.size() == 1 && pnames[0].empty())) {
     return absl::DataLossError("model: parameter names and values differ in length");
@@ -535,8 +521,8 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
         std::tuple{"disturbances", &k.disturbance_variables, &k.disturbances}}) {
     Handle g(H5Gopen2(model_group.get(), label, H5P_DEFAULT), H5Gclose);
     if (!g.ok()) return absl::DataLossError(absl::StrCat("missing group 'model/", label, "'"));
-    VIAB_ASSIGN(vnames, ReadStrings(g.get(), "names"));
-    VIAB_ASSIGN(vunits, ReadStrings(g.get(), "units"));
+    ASSIGN_OR_RETURN(auto vnames, ReadStrings(g.get(), "names"));
+    ASSIGN_OR_RETURN(auto vunits, ReadStrings(g.get(), "units"));
     if (vnames.size() == 1 && vnames[0].empty()) vnames.clear();
     if (vunits.size() == 1 && vunits[0].empty() && vnames.empty()) vunits.clear();
     if (vunits.size() != vnames.size()) return absl::DataLossError("model: names/units mismatch");
@@ -544,7 +530,7 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
     for (size_t j = 0; j < vnames.size(); ++j) {
       vars->push_back(Variable{vnames[j], vunits[j]});
       const std::string nm = absl::StrCat("values_", j);
-      VIAB_ASSIGN(vals, ReadArray<double>(g.get(), nm.c_str(), H5T_NATIVE_DOUBLE));
+      ASSIGN_OR_RETURN(auto vals, ReadArray<double>(g.get(), nm.c_str(), H5T_NATIVE_DOUBLE));
       if (vals.empty()) return absl::DataLossError(absl::StrCat("model/", label, ": empty set"));
       values.push_back(vals);
     }
@@ -565,20 +551,21 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
                  Text{"stop_reason", &s.stop_reason, false}, Text{"algorithm", &s.algorithm, true},
                  Text{"soundness", &s.soundness, true}, Text{"bounds", &s.bounds, true}}) {
     if (t.optional && H5Aexists(st.get(), t.name) <= 0) continue;
-    VIAB_ASSIGN(text, ReadStringAttr(st.get(), t.name));
+    ASSIGN_OR_RETURN(auto text, ReadStringAttr(st.get(), t.name));
     *t.out = text;
   }
-  VIAB_ASSIGN(threads, ReadScalarAttr<int32_t>(st.get(), "threads", H5T_NATIVE_INT32));
-  VIAB_ASSIGN(iterations, ReadScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64));
+  ASSIGN_OR_RETURN(auto threads, ReadScalarAttr<int32_t>(st.get(), "threads", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(auto iterations,
+                   ReadScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64));
   s.threads = threads;
   s.iterations = iterations;
   // Files written before tail extrapolation existed have no account of it.
   if (H5Aexists(st.get(), "acceleration") > 0) {
-    VIAB_ASSIGN(acceleration, ReadStringAttr(st.get(), "acceleration"));
-    VIAB_ASSIGN(jumps,
-                ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
-    VIAB_ASSIGN(undone,
-                ReadScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64));
+    ASSIGN_OR_RETURN(auto acceleration, ReadStringAttr(st.get(), "acceleration"));
+    ASSIGN_OR_RETURN(auto jumps,
+                     ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
+    ASSIGN_OR_RETURN(auto undone,
+                     ReadScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64));
     s.acceleration = acceleration;
     s.extrapolation_jumps = jumps;
     s.extrapolation_undone = undone;
@@ -591,13 +578,13 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
               D{"delta_min_s", &s.delta_min}, D{"delta_max_s", &s.delta_max},
               D{"horizon_s", &s.horizon}, D{"tolerance", &s.tolerance}, D{"residual", &s.residual},
               D{"kernel_fraction", &s.kernel_fraction}}) {
-    VIAB_ASSIGN(v, ReadScalarAttr<double>(st.get(), d.name, H5T_NATIVE_DOUBLE));
+    ASSIGN_OR_RETURN(auto v, ReadScalarAttr<double>(st.get(), d.name, H5T_NATIVE_DOUBLE));
     *d.out = v;
   }
-  VIAB_ASSIGN(kn, ReadScalarAttr<int64_t>(st.get(), "kernel_nodes", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(auto kn, ReadScalarAttr<int64_t>(st.get(), "kernel_nodes", H5T_NATIVE_INT64));
   s.kernel_nodes = kn;
-  VIAB_ASSIGN(rh, ReadArray<double>(st.get(), "residual_history", H5T_NATIVE_DOUBLE));
-  VIAB_ASSIGN(kh, ReadArray<int64_t>(st.get(), "kernel_history", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(auto rh, ReadArray<double>(st.get(), "residual_history", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto kh, ReadArray<int64_t>(st.get(), "kernel_history", H5T_NATIVE_INT64));
   s.residual_history = rh;
   s.kernel_history = kh;
   return k;
@@ -640,18 +627,13 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
                                               ": HDF5 write failed (disk full or not writable?)"));
     }
   }
-  absl::Status s = SealFile(tmp);
-  if (s.ok()) s = SyncPath(tmp, false);
-  if (!s.ok()) {
+  if (absl::Status s = SealFile(tmp); !s.ok()) {
     std::remove(tmp.c_str());
     return s;
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    return absl::InternalError(absl::StrCat("rename to ", path, ": ", std::strerror(err)));
-  }
-  return SyncPath(dir.string(), true);
+  // HDF5 wrote the temporary itself; committing it is the same durable step as every other
+  // file's (fsync, rename, fsync of the directory).
+  return base::CommitFileAtomically(tmp, path);
 }
 
 absl::StatusOr<Kernel> ReadKernel(const std::string& path) {
