@@ -14,8 +14,9 @@ add_library(viab_server
 target_include_directories(viab_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_server
   PUBLIC viab_solver viab_grpc_proto gRPC::grpc++ absl::status absl::statusor
-  PRIVATE gRPC::grpc++_reflection SQLite::SQLite3 absl::strings viab_warnings viab_optimise)
+  PRIVATE viab_base gRPC::grpc++_reflection SQLite::SQLite3 absl::strings viab_warnings
+          viab_optimise)
 
 add_executable(viabd main.cc)
-target_link_libraries(viabd PRIVATE viab_server viab_reduced_model CLI11::CLI11 absl::strings
-                                    viab_warnings)
+target_link_libraries(viabd PRIVATE viab_server viab_reduced_model viab_base CLI11::CLI11
+                                    absl::strings viab_warnings)

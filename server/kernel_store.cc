@@ -1,16 +1,12 @@
 #include "server/kernel_store.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
 
@@ -204,49 +200,41 @@ void KernelStore::Swap(const std::string& name, std::shared_ptr<const LoadedKern
 }
 
 absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
-  if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  RETURN_IF_ERROR(ValidateKernelName(name));
   std::lock_guard<std::mutex> scan_lock(scan_mu_);
   const std::string path = PathOf(name);
-  if (absl::Status s = WriteKernel(kernel, path); !s.ok()) return s;
+  RETURN_IF_ERROR(WriteKernel(kernel, path));
   // Loading back what was written verifies the file and builds the handle the same way a
   // restart would.
-  absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, path);
-  if (!k.ok()) return k.status();
+  ASSIGN_OR_RETURN(std::shared_ptr<const LoadedKernel> k, LoadKernelFile(name, path));
   LogInfo("kernel_stored", absl::StrCat("stored ", path),
           {{"path", path},
            {"kernel", name},
-           {"nodes", static_cast<int64_t>((*k)->kernel.grid.size())},
-           {"bytes", (*k)->file_bytes}});
-  Swap(name, *std::move(k));
+           {"nodes", static_cast<int64_t>(k->kernel.grid.size())},
+           {"bytes", k->file_bytes}});
+  Swap(name, std::move(k));
   return absl::OkStatus();
 }
 
 absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Adopt(const std::string& name,
                                                                        const std::string& path) {
-  if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+  RETURN_IF_ERROR(ValidateKernelName(name));
   std::lock_guard<std::mutex> scan_lock(scan_mu_);
   // Loaded before the rename: a file that does not read never replaces a served kernel.
-  absl::StatusOr<std::shared_ptr<LoadedKernel>> k =
-      LoadMutable(name, path, ModelRegistry::Global());
-  if (!k.ok()) return k.status();
+  ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k,
+                   LoadMutable(name, path, ModelRegistry::Global()));
   const std::string target = PathOf(name);
-  if (std::rename(path.c_str(), target.c_str()) != 0) {
-    return absl::InternalError(
-        absl::StrCat("renaming ", path, " to ", target, ": ", std::strerror(errno)));
-  }
-  // The rename is durable only once the directory is on disk, as WriteKernel does.
-  if (const int dfd = open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
-    fsync(dfd);
-    close(dfd);
-  }
-  (*k)->path = target;
-  (*k)->stamp = StampOf(target);
+  // The same durable commit as WriteKernel's (the file is in .jobs/, on the store's file
+  // system): synced, renamed over the target, and the directory synced.
+  RETURN_IF_ERROR(base::CommitFileAtomically(path, target));
+  k->path = target;
+  k->stamp = StampOf(target);
   LogInfo("kernel_stored", absl::StrCat("stored ", target, " (from ", path, ")"),
           {{"path", target},
            {"kernel", name},
-           {"nodes", static_cast<int64_t>((*k)->kernel.grid.size())},
-           {"bytes", (*k)->file_bytes}});
-  std::shared_ptr<const LoadedKernel> loaded = *std::move(k);
+           {"nodes", static_cast<int64_t>(k->kernel.grid.size())},
+           {"bytes", k->file_bytes}});
+  std::shared_ptr<const LoadedKernel> loaded = std::move(k);
   Swap(name, loaded);
   return loaded;
 }

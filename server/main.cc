@@ -14,14 +14,13 @@
 
 #include <csignal>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "base/file.h"
 #include "server/log.h"
 #include "server/server.h"
 #include "sim/reduced/reduced_model.h"
@@ -136,15 +135,13 @@ int main(int argc, char** argv) {
   o.mpirun.mpirun_args = absl::StrSplit(mpirun_args, ' ', absl::SkipEmpty());
 
   if (!token_file.empty()) {
-    std::ifstream in(token_file);
-    if (!in) {
-      LogError("start_failed", "--token-file " + token_file + ": cannot open",
+    absl::StatusOr<std::string> token = viab::base::ReadFile(token_file);
+    if (!token.ok()) {
+      LogError("start_failed", absl::StrCat("--token-file ", token.status().message()),
                {{"flag", "--token-file"}, {"path", token_file}});
       return 2;
     }
-    std::stringstream ss;
-    ss << in.rdbuf();
-    o.token = std::string(absl::StripAsciiWhitespace(ss.str()));
+    o.token = std::string(absl::StripAsciiWhitespace(*token));
   }
 
   // Block the stop signals in every thread (gRPC and the workers inherit the mask), and take
@@ -176,9 +173,14 @@ int main(int argc, char** argv) {
            {"launcher", (*server)->launcher()},
            {"metrics_port", (*server)->metrics_port()}});
   if (!port_file.empty()) {
-    const std::string tmp = port_file + ".tmp";
-    std::ofstream(tmp) << (*server)->port() << "\n";
-    std::rename(tmp.c_str(), port_file.c_str());
+    // Scripts poll for this file and read it at once: it must appear whole. A failure is
+    // reported but does not stop a server that is already serving.
+    if (absl::Status s =
+            viab::base::WriteFileAtomically(port_file, absl::StrCat((*server)->port(), "\n"));
+        !s.ok()) {
+      LogError("port_file_failed", absl::StrCat("--port-file ", s.message()),
+               {{"flag", "--port-file"}, {"path", port_file}});
+    }
   }
   int sig = 0;
   sigwait(&stop_signals, &sig);

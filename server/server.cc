@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/security/server_credentials.h"
 #include "grpcpp/server_builder.h"
@@ -20,12 +20,13 @@ namespace viab::server {
 
 namespace {
 
+// A PEM file named by a flag: a file that cannot be read is a bad flag (InvalidArgument, exit 2).
 absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::InvalidArgumentError(absl::StrCat(flag, " ", path, ": cannot open"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  absl::StatusOr<std::string> pem = base::ReadFile(path);
+  if (!pem.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, " ", pem.status().message()));
+  }
+  return pem;
 }
 
 }  // namespace
@@ -38,9 +39,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   // Checked before the store is touched: a bad flag is refused with nothing changed.
   std::unique_ptr<SolveLauncher> launcher;
   if (options.launcher == "mpirun") {
-    absl::StatusOr<std::unique_ptr<MpirunLauncher>> l = MpirunLauncher::Create(options.mpirun);
-    if (!l.ok()) return l.status();
-    launcher = *std::move(l);
+    ASSIGN_OR_RETURN(launcher, MpirunLauncher::Create(options.mpirun));
   } else if (options.launcher == "in-process") {
     launcher = std::make_unique<InProcessLauncher>();
   } else {
@@ -50,9 +49,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   std::unique_ptr<Server> s(new Server());
   s->launcher_ = launcher->Describe();
   s->kernels_ = std::make_unique<KernelStore>(options.store);
-  absl::StatusOr<int> loaded = s->kernels_->LoadAll();
-  if (!loaded.ok()) return loaded.status();
-  s->kernels_loaded_ = *loaded;
+  ASSIGN_OR_RETURN(s->kernels_loaded_, s->kernels_->LoadAll());
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(options.store) / ".jobs", ec);
   if (ec) return absl::InternalError(absl::StrCat(options.store, "/.jobs: ", ec.message()));
@@ -67,10 +64,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   }
   // Holding the lock, nobody else writes here: what a killed writer left behind can go.
   s->kernels_->RemoveStaleTemporaries();
-  absl::StatusOr<std::unique_ptr<JobStore>> jobs =
-      JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string());
-  if (!jobs.ok()) return jobs.status();
-  s->jobs_ = *std::move(jobs);
+  ASSIGN_OR_RETURN(
+      s->jobs_,
+      JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string()));
   SolveOptions so;
   so.workers = options.workers;
   so.threads = options.threads;
@@ -78,7 +74,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   so.nice = options.solve_nice;
   s->manager_ =
       std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so, std::move(launcher));
-  if (absl::Status st = s->manager_->Recover(); !st.ok()) return st;
+  RETURN_IF_ERROR(s->manager_->Recover());
 
   s->auth_ = std::make_unique<Authorizer>(options.token);
   s->kernel_service_ =
@@ -89,12 +85,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!options.tls_cert.empty()) {
-    absl::StatusOr<std::string> cert = ReadPem(options.tls_cert, "--tls-cert");
-    if (!cert.ok()) return cert.status();
-    absl::StatusOr<std::string> key = ReadPem(options.tls_key, "--tls-key");
-    if (!key.ok()) return key.status();
+    ASSIGN_OR_RETURN(std::string cert, ReadPem(options.tls_cert, "--tls-cert"));
+    ASSIGN_OR_RETURN(std::string key, ReadPem(options.tls_key, "--tls-key"));
     grpc::SslServerCredentialsOptions ssl;
-    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    ssl.pem_key_cert_pairs.push_back({key, cert});
     creds = grpc::SslServerCredentials(ssl);
   } else {
     creds = grpc::InsecureServerCredentials();
@@ -164,10 +158,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::UnavailableError(absl::StrCat("--listen ", options.listen, ": cannot listen"));
   }
   if (!options.metrics_listen.empty()) {
-    absl::StatusOr<std::unique_ptr<MetricsHttpServer>> http =
-        MetricsHttpServer::Start(options.metrics_listen, s->metrics_.get());
-    if (!http.ok()) return http.status();
-    s->metrics_http_ = *std::move(http);
+    ASSIGN_OR_RETURN(s->metrics_http_,
+                     MetricsHttpServer::Start(options.metrics_listen, s->metrics_.get()));
   }
   s->manager_->Start();
   s->rescan_seconds_ = options.rescan_seconds;

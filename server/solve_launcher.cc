@@ -22,6 +22,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
 
@@ -64,32 +66,6 @@ std::string ShellQuote(const std::string& s) {
     }
   }
   return out + "'";
-}
-
-absl::Status WriteFileAtomically(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return absl::InternalError(absl::StrCat(tmp, ": ", std::strerror(errno)));
-  size_t done = 0;
-  while (done < content.size()) {
-    const ssize_t n = write(fd, content.data() + done, content.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int err = errno;
-      close(fd);
-      unlink(tmp.c_str());
-      return absl::InternalError(absl::StrCat(tmp, ": ", std::strerror(err)));
-    }
-    done += static_cast<size_t>(n);
-  }
-  // The command may start on another node of a cluster: the spec must be on disk, whole,
-  // under its final name before it does.
-  if (fsync(fd) != 0 || close(fd) != 0 || rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    unlink(tmp.c_str());
-    return absl::InternalError(absl::StrCat(path, ": ", std::strerror(err)));
-  }
-  return absl::OkStatus();
 }
 
 // Every process below `root` (by parent links in /proc). mpirun puts each rank in a process
@@ -464,7 +440,9 @@ absl::StatusOr<LaunchOutcome> MpirunLauncher::Run(LaunchRequest& req) {
       fs::remove(path, ec);
     }
   } remove_spec{spec_path};
-  if (absl::Status s = WriteFileAtomically(spec_path, req.spec_json); !s.ok()) return s;
+  // The command may start on another node of a cluster: the spec must be on disk, whole,
+  // under its final name before it does.
+  RETURN_IF_ERROR(base::WriteFileAtomically(spec_path, req.spec_json));
   std::error_code ec;
   fs::remove(out_path, ec);  // an earlier run's, never adopted
 
@@ -472,9 +450,8 @@ absl::StatusOr<LaunchOutcome> MpirunLauncher::Run(LaunchRequest& req) {
   std::vector<std::string> quoted;
   for (const std::string& a : args) quoted.push_back(ShellQuote(a));
   const std::string command = absl::StrJoin(quoted, " ");
-  absl::StatusOr<std::unique_ptr<Child>> spawned = Spawn(args);
-  if (!spawned.ok()) return spawned.status();
-  Child& child = **spawned;
+  ASSIGN_OR_RETURN(const std::unique_ptr<Child> spawned, Spawn(args));
+  Child& child = *spawned;
   LogInfo("job_launched", absl::StrCat("job ", req.job_id, " launched: ", command),
           {{"job", req.job_id}, {"pid", static_cast<int>(child.pid)}, {"command", command}});
 
