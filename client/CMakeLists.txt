@@ -6,8 +6,8 @@ add_library(viab_client viab_client.cc)
 target_include_directories(viab_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_client
   PUBLIC viab_proto viab_grpc_proto absl::status absl::statusor
-  PRIVATE gRPC::grpc++ absl::strings viab_warnings)
+  PRIVATE viab_base gRPC::grpc++ absl::strings viab_warnings)
 
 add_executable(viabctl viabctl.cc)
-target_link_libraries(viabctl PRIVATE viab_client viab_plot CLI11::CLI11 absl::strings
+target_link_libraries(viabctl PRIVATE viab_client viab_plot viab_base CLI11::CLI11 absl::strings
                                       absl::str_format viab_warnings)

@@ -3,9 +3,10 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "viab/v1/kernel_service.grpc.pb.h"
@@ -224,10 +225,8 @@ class ClientImpl : public ViabClient {
       if (!out) return absl::DataLossError(absl::StrCat(path, ": write failed"));
       return absl::DataLossError(absl::StrCat("download: got ", received, " of ", total, " bytes"));
     }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      return absl::InternalError(absl::StrCat(path, ": rename failed"));
-    }
+    // Only a whole, synced file takes the target's name (and the .part goes on failure).
+    RETURN_IF_ERROR(base::CommitFileAtomically(tmp, path));
     return received;
   }
 
@@ -317,12 +316,9 @@ absl::StatusOr<std::unique_ptr<ViabClient>> ViabClient::Connect(const ClientOpti
   if (options.tls) {
     grpc::SslCredentialsOptions ssl;
     if (!options.tls_ca_file.empty()) {
-      std::ifstream in(options.tls_ca_file, std::ios::binary);
-      if (!in)
-        return absl::InvalidArgumentError(absl::StrCat(options.tls_ca_file, ": cannot open"));
-      std::stringstream ss;
-      ss << in.rdbuf();
-      ssl.pem_root_certs = ss.str();
+      absl::StatusOr<std::string> pem = base::ReadFile(options.tls_ca_file);
+      if (!pem.ok()) return absl::InvalidArgumentError(pem.status().message());
+      ssl.pem_root_certs = *std::move(pem);
     }
     creds = grpc::SslCredentials(ssl);
   } else {

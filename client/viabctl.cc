@@ -11,15 +11,14 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
-#include <sstream>
 
 #include "CLI/CLI.hpp"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
+#include "base/axis_value.h"
+#include "base/file.h"
+#include "base/status_macros.h"
 #include "client/viab_client.h"
 #include "google/protobuf/util/json_util.h"
 #include "plot/plot.h"
@@ -45,37 +44,31 @@ std::string ToJson(const google::protobuf::Message& m) {
   return out;
 }
 
+// --at's items by axis; an error names the flag as well as the item, so that Fail reads it as a
+// usage error (exit 2).
 absl::StatusOr<std::map<std::string, double>> ParseAt(const std::vector<std::string>& at) {
-  std::map<std::string, double> out;
-  for (const std::string& item : at) {
-    std::vector<std::string> kv = absl::StrSplit(item, absl::MaxSplits('=', 1));
-    double v = 0;
-    if (kv.size() != 2 || !absl::SimpleAtod(kv[1], &v)) {
-      return absl::InvalidArgumentError(absl::StrCat("--at '", item, "': expected AXIS=VALUE"));
-    }
-    out[kv[0]] = v;
-  }
-  return out;
+  absl::StatusOr<std::map<std::string, double>> m = base::ParseAxisValues(at);
+  if (!m.ok()) return absl::InvalidArgumentError(absl::StrCat("--at ", m.status().message()));
+  return m;
 }
 
 // The state from --at, every axis required (a typo must not pick a default).
 absl::StatusOr<std::vector<double>> StateFromAt(const v1::KernelInfo& info,
                                                 const std::vector<std::string>& at) {
-  absl::StatusOr<std::map<std::string, double>> m = ParseAt(at);
-  if (!m.ok()) return m.status();
+  ASSIGN_OR_RETURN(auto m, ParseAt(at));
   std::vector<double> x;
   for (const v1::AxisInfo& a : info.axes()) {
-    auto it = m->find(a.name());
-    if (it == m->end()) {
+    auto it = m.find(a.name());
+    if (it == m.end()) {
       return absl::InvalidArgumentError(
           absl::StrCat("--at: axis '", a.name(), "' [", a.unit(), "] not given"));
     }
     x.push_back(it->second);
-    m->erase(it);
+    m.erase(it);
   }
-  if (!m->empty()) {
+  if (!m.empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("--at: kernel '", info.name(), "' has no axis '", m->begin()->first, "'"));
+        absl::StrCat("--at: kernel '", info.name(), "' has no axis '", m.begin()->first, "'"));
   }
   return x;
 }
@@ -432,15 +425,14 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (solve->parsed()) {
-    std::ifstream in(spec_path, std::ios::binary);
-    if (!in)
-      return Fail(absl::InvalidArgumentError(absl::StrCat("--spec ", spec_path, ": cannot open")));
-    std::stringstream ss;
-    ss << in.rdbuf();
+    absl::StatusOr<std::string> text = viab::base::ReadFile(spec_path);
+    if (!text.ok()) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat("--spec ", text.status().message())));
+    }
     viab::v1::ProblemSpec spec;
     google::protobuf::util::JsonParseOptions po;
     po.ignore_unknown_fields = false;
-    auto st = google::protobuf::util::JsonStringToMessage(ss.str(), &spec, po);
+    auto st = google::protobuf::util::JsonStringToMessage(*text, &spec, po);
     if (!st.ok()) {
       return Fail(
           absl::InvalidArgumentError(absl::StrCat(spec_path, ": ", st.message().as_string())));
