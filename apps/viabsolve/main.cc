@@ -14,18 +14,16 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
-#include <sstream>
 
 #include "CLI/CLI.hpp"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
 #include "apps/viabsolve/progress_bar.h"
+#include "base/axis_value.h"
+#include "base/file.h"
 #include "plot/plot.h"
 #include "sim/reduced/reduced_model.h"
 #include "solver/discriminating_scheme.h"
@@ -53,12 +51,9 @@ int Fail(const absl::Status& status) {
   return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
 }
 
-absl::StatusOr<std::string> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+// An --at item that is not AXIS=VALUE: base's message, which quotes the item, under the flag.
+absl::Status AtError(const absl::Status& s) {
+  return absl::InvalidArgumentError(absl::StrCat("--at ", s.message()));
 }
 
 std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h5"; }
@@ -155,7 +150,7 @@ int RunSolve(const std::string& spec_path, const std::string& out, const SolveFl
   const int threads = flags.threads;
   const bool quiet = flags.quiet;
   const std::string cp = flags.checkpoint.empty() ? CheckpointPath(out) : flags.checkpoint;
-  absl::StatusOr<std::string> json = ReadFile(spec_path);
+  absl::StatusOr<std::string> json = base::ReadFile(spec_path);
   if (!json.ok()) return Fail(json.status());
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(*json);
   if (!spec.ok())
@@ -271,17 +266,9 @@ int RunSlice(const std::string& path, const std::string& x_axis, const std::stri
              const std::vector<std::string>& at, const std::string& out) {
   absl::StatusOr<Kernel> k = ReadKernel(path);
   if (!k.ok()) return Fail(k.status());
-  std::map<std::string, double> fixed;
-  for (const std::string& item : at) {
-    std::vector<std::string> kv = absl::StrSplit(item, absl::MaxSplits('=', 1));
-    double value = 0;
-    if (kv.size() != 2 || !absl::SimpleAtod(kv[1], &value)) {
-      return Fail(
-          absl::InvalidArgumentError(absl::StrCat("--at '", item, "': expected AXIS=VALUE")));
-    }
-    fixed[kv[0]] = value;
-  }
-  absl::StatusOr<Slice> slice = ExtractSlice(*k, x_axis, y_axis, fixed);
+  absl::StatusOr<std::map<std::string, double>> fixed = base::ParseAxisValues(at);
+  if (!fixed.ok()) return Fail(AtError(fixed.status()));
+  absl::StatusOr<Slice> slice = ExtractSlice(*k, x_axis, y_axis, *fixed);
   if (!slice.ok()) return Fail(slice.status());
   plot::Heatmap map;
   map.x = slice->x;
@@ -351,21 +338,21 @@ int RunValue(const std::string& path, const std::vector<std::string>& at) {
   if (!k.ok()) return Fail(k.status());
   std::vector<double> x(k->grid.dims(), std::nan(""));
   for (const std::string& item : at) {
-    std::vector<std::string> kv = absl::StrSplit(item, absl::MaxSplits('=', 1));
-    double value = 0;
-    if (kv.size() != 2 || !absl::SimpleAtod(kv[1], &value) || !std::isfinite(value)) {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat("--at '", item, "': expected AXIS=VALUE with a finite value")));
-    }
+    absl::StatusOr<std::pair<std::string, double>> kv = base::ParseAxisValue(item);
+    if (!kv.ok()) return Fail(AtError(kv.status()));
     int axis = -1;
     for (int i = 0; i < k->grid.dims(); ++i) {
-      if (k->grid.axis(i).name == kv[0]) axis = i;
+      if (k->grid.axis(i).name == kv->first) axis = i;
     }
     if (axis < 0) {
       return Fail(absl::InvalidArgumentError(
-          absl::StrCat("--at '", item, "': the kernel has no axis '", kv[0], "'")));
+          absl::StrCat("--at '", item, "': the kernel has no axis '", kv->first, "'")));
     }
-    x[axis] = value;
+    if (!std::isnan(x[axis])) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("--at '", item, "': axis '", kv->first, "' given twice")));
+    }
+    x[axis] = kv->second;
   }
   for (int i = 0; i < k->grid.dims(); ++i) {
     if (std::isnan(x[i])) {
@@ -382,7 +369,7 @@ int RunValue(const std::string& path, const std::vector<std::string>& at) {
 // (declared or estimated), delta, the margins and the windows in cells, so that a user can
 // see which axis makes a kernel loose or empty and pick a grid or a delta.
 int RunGeometry(const std::string& spec_path) {
-  absl::StatusOr<std::string> json = ReadFile(spec_path);
+  absl::StatusOr<std::string> json = base::ReadFile(spec_path);
   if (!json.ok()) return Fail(json.status());
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(*json);
   if (!spec.ok()) {
