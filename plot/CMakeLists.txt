@@ -3,4 +3,4 @@ add_library(viab_plot plot.cc)
 target_include_directories(viab_plot PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_plot
   PUBLIC absl::status
-  PRIVATE PkgConfig::CAIRO viab_warnings viab_optimise)
+  PRIVATE viab_base PkgConfig::CAIRO viab_warnings viab_optimise)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "base/file.h"
 
 namespace viab::plot {
 namespace {
@@ -411,15 +412,25 @@ absl::Status CheckAxis(const char* name, const std::vector<double>& v) {
   return absl::OkStatus();
 }
 
+cairo_status_t AppendPng(void* png, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(png)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
 absl::Status WritePng(cairo_t* cr, cairo_surface_t* surface, const std::string& path) {
   if (cairo_status_t s = cairo_status(cr); s != CAIRO_STATUS_SUCCESS) {
     return absl::InternalError("drawing " + Quoted(path) + " failed: " + cairo_status_to_string(s));
   }
   cairo_surface_flush(surface);
-  if (cairo_status_t s = cairo_surface_write_to_png(surface, path.c_str());
+  // Encoded in memory and written by base, so that a reader never sees half a picture.
+  std::string png;
+  if (cairo_status_t s = cairo_surface_write_to_png_stream(surface, AppendPng, &png);
       s != CAIRO_STATUS_SUCCESS) {
-    return absl::InternalError("cannot write PNG " + Quoted(path) + ": " +
+    return absl::InternalError("cannot encode PNG " + Quoted(path) + ": " +
                                cairo_status_to_string(s));
+  }
+  if (absl::Status s = base::WriteFileAtomically(path, png); !s.ok()) {
+    return absl::InternalError("cannot write PNG: " + std::string(s.message()));
   }
   return absl::OkStatus();
 }

@@ -25,7 +25,7 @@ add_library(viab_aircraft STATIC
 target_include_directories(viab_aircraft PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_aircraft
   PUBLIC viab_eigen absl::status absl::statusor
-  PRIVATE absl::strings absl::str_format viab_warnings viab_optimise)
+  PRIVATE viab_base absl::strings absl::str_format viab_warnings viab_optimise)
 
 # The paper's reduced 7-state model (eqs. 14-32), registered into the solver as
 # "reduced_aircraft".

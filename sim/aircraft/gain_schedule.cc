@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "base/file.h"
 #include "sim/aircraft/linear_model.h"
 #include "sim/aircraft/trim.h"
 
@@ -153,12 +153,7 @@ std::string GainSchedule::ToCsv() const {
 }
 
 absl::Status GainSchedule::WriteCsv(const std::string& path) const {
-  std::ofstream f(path);
-  if (!f) return absl::UnavailableError(absl::StrCat("cannot open '", path, "' for writing"));
-  f << ToCsv();
-  f.close();
-  if (!f) return absl::DataLossError(absl::StrCat("writing '", path, "' failed"));
-  return absl::OkStatus();
+  return base::WriteFileAtomically(path, ToCsv());
 }
 
 }  // namespace viab::aircraft
