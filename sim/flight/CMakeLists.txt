@@ -5,4 +5,4 @@ target_include_directories(viab_flight PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(viab_flight
   PUBLIC viab_viability viab_ndi viab_ndi_closed_loop viab_sixdof viab_sensors viab_ekf
          viab_sim_blocks
-  PRIVATE viab_plot absl::strings absl::str_format viab_warnings viab_optimise)
+  PRIVATE viab_plot viab_base absl::strings absl::str_format viab_warnings viab_optimise)

@@ -10,6 +10,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "base/file.h"
 #include "sim/aircraft/trim.h"
 #include "sim/control/autopilot.h"
 #include "sim/control/closed_loop.h"
@@ -376,41 +377,31 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
 }
 
 absl::Status WriteTrajectoryCsv(const FlightResult& result, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  if (f == nullptr) return absl::NotFoundError(absl::StrCat(path, ": cannot write"));
-  std::fprintf(
-      f,
+  std::string csv = absl::StrFormat(
       "# viabsim trajectory: wind %s, kernel %s, seed %llu\n"
       "t_s,h_m,V_K_mps,gamma_K_deg,chi_K_deg,alpha_K_deg,beta_K_deg,mu_K_deg,delta_T_pct,"
       "est_h_m,est_V_K_mps,est_gamma_K_deg,est_chi_K_deg,est_alpha_K_deg,est_mu_K_deg,"
       "alpha_K_c_deg,mu_K_c_deg,delta_T_c_pct,u_W_mps,v_W_mps,w_W_mps,value,est_u_W_mps,"
       "est_v_W_mps,est_w_W_mps,overriding,lookahead_max,tied_controls,aileron_deg,elevator_deg,"
       "rudder_deg\n",
-      WindCaseName(result.config.wind).c_str(), result.kernel.c_str(),
+      WindCaseName(result.config.wind), result.kernel,
       static_cast<unsigned long long>(result.config.seed));
   for (const FlightSample& s : result.samples) {
     const aircraft::ReducedState& x = s.truth;
     const aircraft::ReducedState& e = s.estimate;
-    std::fprintf(f,
-                 "%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,"
-                 "%.4f,%.4f,%.3f,%.4f,%.4f,%.4f,%.6g,%.4f,%.4f,%.4f,%d,%.6g,%d,%.3f,%.3f,%.3f\n",
-                 s.time, x.h, x.v_k, x.gamma_k / kDeg, x.chi_k / kDeg, x.alpha_k / kDeg,
-                 x.beta_k / kDeg, x.mu_k / kDeg, 100 * x.delta_t, e.h, e.v_k, e.gamma_k / kDeg,
-                 e.chi_k / kDeg, e.alpha_k / kDeg, e.mu_k / kDeg, s.decision.alpha_k_c / kDeg,
-                 s.decision.mu_k_c / kDeg, 100 * s.decision.delta_t_c, s.wind_b.x(), s.wind_b.y(),
-                 s.wind_b.z(), s.value, s.wind_estimate_b.x(), s.wind_estimate_b.y(),
-                 s.wind_estimate_b.z(), s.decision.overriding ? 1 : 0, s.decision.lookahead_max,
-                 s.decision.tied_controls, s.surfaces.aileron / kDeg, s.surfaces.elevator / kDeg,
-                 s.surfaces.rudder / kDeg);
+    absl::StrAppendFormat(
+        &csv,
+        "%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.3f,%.4f,%.5f,%.5f,%.5f,%.5f,"
+        "%.4f,%.4f,%.3f,%.4f,%.4f,%.4f,%.6g,%.4f,%.4f,%.4f,%d,%.6g,%d,%.3f,%.3f,%.3f\n",
+        s.time, x.h, x.v_k, x.gamma_k / kDeg, x.chi_k / kDeg, x.alpha_k / kDeg, x.beta_k / kDeg,
+        x.mu_k / kDeg, 100 * x.delta_t, e.h, e.v_k, e.gamma_k / kDeg, e.chi_k / kDeg,
+        e.alpha_k / kDeg, e.mu_k / kDeg, s.decision.alpha_k_c / kDeg, s.decision.mu_k_c / kDeg,
+        100 * s.decision.delta_t_c, s.wind_b.x(), s.wind_b.y(), s.wind_b.z(), s.value,
+        s.wind_estimate_b.x(), s.wind_estimate_b.y(), s.wind_estimate_b.z(),
+        s.decision.overriding ? 1 : 0, s.decision.lookahead_max, s.decision.tied_controls,
+        s.surfaces.aileron / kDeg, s.surfaces.elevator / kDeg, s.surfaces.rudder / kDeg);
   }
-  const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
-  std::fclose(f);
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return absl::DataLossError(absl::StrCat(path, ": write failed"));
-  }
-  return absl::OkStatus();
+  return base::WriteFileAtomically(path, csv);
 }
 
 }  // namespace viab::sim
