@@ -88,11 +88,7 @@ std::string WindCaseName(const WindCase& w) {
 
 absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Aircraft& aircraft,
                                       int nodes_per_axis) {
-  if (kernel.states().size() != 7 || kernel.states()[0].name != "h" ||
-      kernel.states()[1].name != "V_K") {
-    return absl::InvalidArgumentError(
-        absl::StrCat(kernel.Describe(), ": not a reduced-aircraft kernel (h, V_K, ...)"));
-  }
+  if (absl::Status s = CheckReducedAircraftAxes(kernel); !s.ok()) return s;
   std::optional<BestTrim> best;
   const int n = std::max(nodes_per_axis, 2);
   for (int i = 0; i < n; ++i) {
