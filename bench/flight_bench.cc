@@ -4,11 +4,11 @@
 // target (issue 4): at least 20x faster than real time, i.e. under 5 s per flight.
 //
 //   build/bench/flight_bench --benchmark_repetitions=5
-#include <fstream>
-#include <iterator>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
+#include "base/file.h"
 #include "benchmark/benchmark.h"
 #include "sim/flight/flight.h"
 #include "sim/reduced/reduced_model.h"
@@ -23,9 +23,10 @@ LocalKernelOracle& Kernel() {
     RegisterAircraftModels();
     // examples/reduced_aircraft_small.json: the flight's cost hardly depends on the grid (one
     // interpolation per query corner), so a small kernel solved here will do.
-    std::ifstream in(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_small.json");
-    const std::string spec(std::istreambuf_iterator<char>(in), {});
-    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(spec));
+    absl::StatusOr<std::string> spec =
+        base::ReadFile(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_small.json");
+    if (!spec.ok()) std::abort();
+    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(*spec));
     absl::StatusOr<viab::Kernel> kernel = Solve(*problem);
     return LocalKernelOracle::FromKernel(*std::move(kernel))->release();
   }();

@@ -5,9 +5,10 @@
 // docs/performance.md).
 #include <benchmark/benchmark.h>
 
-#include <fstream>
-#include <sstream>
+#include <cstdlib>
+#include <string>
 
+#include "base/file.h"
 #include "sim/reduced/reduced_model.h"
 #include "solver/problem.h"
 #include "solver/scheme.h"
@@ -17,10 +18,10 @@ namespace {
 
 Problem PaperBox(const char* algorithm) {
   RegisterAircraftModels();
-  std::ifstream in(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_paper.json");
-  std::stringstream text;
-  text << in.rdbuf();
-  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(text.str());
+  absl::StatusOr<std::string> text =
+      base::ReadFile(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_paper.json");
+  if (!text.ok()) std::abort();
+  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(*text);
   if (!spec.ok()) std::abort();
   const int nodes[] = {16, 16, 8, 6, 8, 8, 6};
   for (int i = 0; i < spec->axes_size(); ++i) spec->mutable_axes(i)->set_nodes(nodes[i]);

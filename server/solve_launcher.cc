@@ -13,7 +13,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -77,12 +76,13 @@ std::vector<pid_t> Descendants(pid_t root) {
     const std::string name = e.path().filename().string();
     int pid = 0;
     if (!absl::SimpleAtoi(name, &pid)) continue;
-    std::ifstream in(e.path() / "stat");
-    std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // A process that exited meanwhile has no stat to read: it has no children either.
+    absl::StatusOr<std::string> stat = base::ReadFile((e.path() / "stat").string());
+    if (!stat.ok()) continue;
     // "pid (comm) state ppid ...": comm may hold spaces and parentheses.
-    const size_t close = stat.rfind(')');
+    const size_t close = stat->rfind(')');
     if (close == std::string::npos) continue;
-    std::istringstream rest(stat.substr(close + 1));
+    std::istringstream rest(stat->substr(close + 1));
     std::string state;
     int ppid = 0;
     if (rest >> state >> ppid) children.emplace(ppid, pid);
