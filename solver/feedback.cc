@@ -44,11 +44,22 @@ class Decision {
   const std::vector<double>& control(size_t a) const { return controls_[a]; }
   const std::vector<double>& disturbance(size_t b) const { return disturbances_[b]; }
 
-  // V(x + tau f(x, u, v)): eq. (12)'s point.
-  double Step(const std::vector<double>& u, const std::vector<double>& v) {
-    model_.Evaluate(x_, u, v, absl::MakeSpan(f_));
-    for (size_t i = 0; i < x_.size(); ++i) y_[i] = x_[i] + tau_ * f_[i];
-    return kernel_.Value(y_);
+  // Eq. (12)'s table V(x + tau f(x, u_a, v_b)); its points are kept, being every look-ahead's
+  // first step.
+  std::vector<double> Table() {
+    const size_t nu = controls_.size(), nw = disturbances_.size();
+    std::vector<double> table(nu * nw);
+    first_.assign(nu * nw, std::vector<double>(x_.size()));
+    for (size_t a = 0; a < nu; ++a) {
+      for (size_t b = 0; b < nw; ++b) {
+        std::vector<double>& y = first_[a * nw + b];
+        model_.Evaluate(x_, controls_[a], disturbances_[b], absl::MakeSpan(f_));
+        for (size_t i = 0; i < x_.size(); ++i) y[i] = x_[i] + tau_ * f_[i];
+        table[a * nw + b] = kernel_.Value(y);
+      }
+    }
+    table_ = table;
+    return table;
   }
 
   // The look-ahead of command u under every disturbance: the worst V along each, and V at
@@ -62,16 +73,28 @@ class Decision {
   // value then exceeds it too, which is all a caller with that bound needs to know.
   // `order` (optional) lists the disturbances in the order to roll them out: the likely worst, so
   // that a bounded look-ahead stops sooner.
+  // `candidate` (optional) is u's index among the controls: its first steps are the table's.
   std::optional<Ahead> LookAhead(const std::vector<double>& u, double bound = kInf,
-                                 const std::vector<size_t>* order = nullptr) {
+                                 const std::vector<size_t>* order = nullptr,
+                                 std::optional<size_t> candidate = std::nullopt) {
     Ahead r;
     r.along.assign(disturbances_.size(), -kInf);
     r.end.assign(disturbances_.size(), 0.0);
-    for (size_t i = 0; i < disturbances_.size(); ++i) {
+    const size_t nw = disturbances_.size();
+    for (size_t i = 0; i < nw; ++i) {
       const size_t b = order ? (*order)[i] : i;
-      y_ = x_;
       double value = 0;
-      for (int k = 0; k < steps_; ++k) {
+      int k = 0;
+      if (candidate) {
+        y_ = first_[*candidate * nw + b];
+        value = table_[*candidate * nw + b];
+        if (value > bound) return std::nullopt;
+        r.along[b] = value;
+        k = 1;
+      } else {
+        y_ = x_;
+      }
+      for (; k < steps_; ++k) {
         model_.Evaluate(y_, u, disturbances_[b], absl::MakeSpan(f_));
         for (size_t i = 0; i < y_.size(); ++i) y_[i] += tau_ * f_[i];
         value = kernel_.Value(y_);
@@ -93,6 +116,8 @@ class Decision {
   int64_t game_disturbances_ = 0;
   int steps_ = 1;
   std::vector<double> f_, y_;
+  std::vector<std::vector<double>> first_;  // the table's points, [a * nw + b]
+  std::vector<double> table_;
 };
 
 // Clamps each component of the nominal command into the candidates' range.
@@ -264,10 +289,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
 
   Decision d(kernel, model, x, tau, P, Q, p);
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
-  std::vector<double> table(nu * nw);
-  for (size_t a = 0; a < nu; ++a) {
-    for (size_t b = 0; b < nw; ++b) table[a * nw + b] = d.Step(d.control(a), d.disturbance(b));
-  }
+  const std::vector<double> table = d.Table();
   auto at = [&](size_t a, size_t b) { return table[a * nw + b]; };
 
   FeedbackResult r;
@@ -320,7 +342,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         for (size_t b = 0; b < nw; ++b) winds[b] = b;
         std::stable_sort(winds.begin(), winds.end(),
                          [&](size_t i, size_t j) { return at(a, i) > at(a, j); });
-        aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds);
+        aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds, a);
         if (aheads[a]) best_along = std::min(best_along, aheads[a]->worst_along());
       }
       // Within tie_tolerance of the best along: within tie_tolerance of the lowest end, the
