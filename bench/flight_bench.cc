@@ -20,15 +20,16 @@ namespace {
 
 LocalKernelOracle& Kernel() {
   static LocalKernelOracle* oracle = [] {
-    RegisterAircraftModels();
+    static ModelRegistry models;
+    if (!RegisterAircraftModels(models).ok()) std::abort();
     // examples/reduced_aircraft_small.json: the flight's cost hardly depends on the grid (one
     // interpolation per query corner), so a small kernel solved here will do.
     absl::StatusOr<std::string> spec =
         base::ReadFile(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_small.json");
     if (!spec.ok()) std::abort();
-    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(*spec));
+    absl::StatusOr<Problem> problem = BuildProblem(*ParseSpecJson(*spec), models);
     absl::StatusOr<viab::Kernel> kernel = Solve(*problem);
-    return LocalKernelOracle::FromKernel(*std::move(kernel))->release();
+    return LocalKernelOracle::FromKernel(*std::move(kernel), models)->release();
   }();
   return *oracle;
 }

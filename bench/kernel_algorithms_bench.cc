@@ -17,7 +17,11 @@ namespace viab {
 namespace {
 
 Problem PaperBox(const char* algorithm) {
-  RegisterAircraftModels();
+  static const ModelRegistry* models = [] {
+    auto* m = new ModelRegistry;
+    if (!RegisterAircraftModels(*m).ok()) std::abort();
+    return m;
+  }();
   absl::StatusOr<std::string> text =
       base::ReadFile(std::string(VIAB_EXAMPLES_DIR) + "/reduced_aircraft_paper.json");
   if (!text.ok()) std::abort();
@@ -30,7 +34,7 @@ Problem PaperBox(const char* algorithm) {
   (void)viab::v1::Algorithm_Parse(algorithm, &a);
   spec->mutable_solver()->set_algorithm(a);
   if (a != viab::v1::UPWIND) spec->mutable_solver()->clear_tolerance();
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, *models);
   if (!p.ok()) std::abort();
   return *std::move(p);
 }

@@ -124,14 +124,15 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
   }
-  RegisterExampleModels();
+  ModelRegistry models;
+  if (!RegisterExampleModels(models).ok()) return 1;
   const std::string store =
       (std::filesystem::temp_directory_path() / ("viab-bench-" + std::to_string(getpid())))
           .string();
   std::filesystem::create_directories(store);
   {
     auto spec = ParseSpecJson(kSpec);
-    auto problem = spec.ok() ? BuildProblem(*spec) : absl::StatusOr<Problem>(spec.status());
+    auto problem = spec.ok() ? BuildProblem(*spec, models) : absl::StatusOr<Problem>(spec.status());
     if (!problem.ok()) {
       std::fprintf(stderr, "server_bench: %s\n", std::string(problem.status().message()).c_str());
       return 1;

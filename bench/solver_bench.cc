@@ -19,7 +19,11 @@ namespace {
 // linear_chain with `dims` states of `nodes` nodes each, 27 control x 8 disturbance
 // vertex candidates.
 Problem ChainProblem(int dims, int nodes, const char* scheme) {
-  RegisterExampleModels();
+  static const ModelRegistry* models = [] {
+    auto* m = new ModelRegistry;
+    if (!RegisterExampleModels(*m).ok()) std::abort();
+    return m;
+  }();
   std::string axes;
   for (int i = 0; i < dims; ++i) {
     absl::StrAppend(&axes, i ? "," : "", "{\"lower\": -1, \"upper\": 1, \"nodes\": ", nodes, "}");
@@ -33,7 +37,7 @@ Problem ChainProblem(int dims, int nodes, const char* scheme) {
          "solver": {"scheme": ")",
       scheme, R"("}})");
   auto spec = ParseSpecJson(json);
-  auto problem = BuildProblem(*spec);
+  auto problem = BuildProblem(*spec, *models);
   if (!problem.ok()) std::abort();
   return *std::move(problem);
 }

@@ -128,7 +128,7 @@ absl::StatusOr<int> KernelStore::Rescan() {
       failed_[name] = stamp;
       continue;
     }
-    absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string());
+    absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string(), registry_);
     if (!k.ok()) {
       // The file stays where it is (an operator may want to look at it); it is not served and
       // is retried only when it changes.
@@ -206,7 +206,7 @@ absl::Status KernelStore::Put(const std::string& name, const Kernel& kernel) {
   RETURN_IF_ERROR(WriteKernel(kernel, path));
   // Loading back what was written verifies the file and builds the handle the same way a
   // restart would.
-  ASSIGN_OR_RETURN(std::shared_ptr<const LoadedKernel> k, LoadKernelFile(name, path));
+  ASSIGN_OR_RETURN(std::shared_ptr<const LoadedKernel> k, LoadKernelFile(name, path, registry_));
   LogInfo("kernel_stored", absl::StrCat("stored ", path),
           {{"path", path},
            {"kernel", name},
@@ -222,7 +222,7 @@ absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Adopt(const std
   std::lock_guard<std::mutex> scan_lock(scan_mu_);
   // Loaded before the rename: a file that does not read never replaces a served kernel.
   ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k,
-                   LoadMutable(name, path, ModelRegistry::Global()));
+                   LoadMutable(name, path, registry_));
   const std::string target = PathOf(name);
   // The same durable commit as WriteKernel's (the file is in .jobs/, on the store's file
   // system): synced, renamed over the target, and the directory synced.

@@ -46,14 +46,17 @@ absl::Status ValidateKernelName(const std::string& name);
 
 // The loader: reads and verifies a kernel file and builds its model.
 absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(
-    const std::string& name, const std::string& path,
-    const ModelRegistry& registry = ModelRegistry::Global());
+    const std::string& name, const std::string& path, const ModelRegistry& registry);
 
 class KernelStore {
  public:
-  explicit KernelStore(std::string dir) : dir_(std::move(dir)) {}
+  // `registry` builds each kernel's model; it must outlive the store.
+  KernelStore(std::string dir, const ModelRegistry& registry)
+      : dir_(std::move(dir)), registry_(registry) {}
 
   const std::string& dir() const { return dir_; }
+  // The models the store's kernels (and the server's solves) are built with.
+  const ModelRegistry& registry() const { return registry_; }
   std::string PathOf(const std::string& name) const;
 
   // The source: loads every STORE/*.h5. A file that does not load is logged and skipped, so
@@ -94,6 +97,7 @@ class KernelStore {
   void Swap(const std::string& name, std::shared_ptr<const LoadedKernel> k);
 
   const std::string dir_;
+  const ModelRegistry& registry_;
   // Serialises rescans with Put and Delete (held across their file I/O, never by a query), so
   // a rescan cannot resurrect a kernel being deleted.
   std::mutex scan_mu_;

@@ -27,10 +27,18 @@
 #include "solver/models/examples.h"
 
 int main(int argc, char** argv) {
-  viab::RegisterExampleModels();
-  viab::RegisterAircraftModels();
+  // The models viabd builds kernels and solves with: the example games and the aircraft.
+  viab::ModelRegistry models;
+  for (const absl::Status& s :
+       {viab::RegisterExampleModels(models), viab::RegisterAircraftModels(models)}) {
+    if (!s.ok()) {
+      std::fprintf(stderr, "viabd: %s\n", std::string(s.message()).c_str());
+      return 1;
+    }
+  }
   CLI::App app{"viabd: the viability kernel service (gRPC)"};
   viab::server::ServerOptions o;
+  o.models = &models;
   std::string token_file, port_file;
   app.add_option("--listen", o.listen, "address to listen on (port 0: any free port)")
       ->capture_default_str();

@@ -36,6 +36,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
   }
   if (options.max_batch < 1) return absl::InvalidArgumentError("--max-batch: must be >= 1");
+  if (options.models == nullptr) {
+    return absl::InvalidArgumentError("models: no model registry given (ServerOptions.models)");
+  }
   // Checked before the store is touched: a bad flag is refused with nothing changed.
   std::unique_ptr<SolveLauncher> launcher;
   if (options.launcher == "mpirun") {
@@ -48,7 +51,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   }
   std::unique_ptr<Server> s(new Server());
   s->launcher_ = launcher->Describe();
-  s->kernels_ = std::make_unique<KernelStore>(options.store);
+  s->kernels_ = std::make_unique<KernelStore>(options.store, *options.models);
   ASSIGN_OR_RETURN(s->kernels_loaded_, s->kernels_->LoadAll());
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(options.store) / ".jobs", ec);

@@ -36,6 +36,9 @@ struct ServerOptions {
   std::string token;              // empty: no authentication
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
+  // The models kernels and solves are built with (required; the caller's, e.g. viabd's main
+  // registers the example and aircraft models). Must outlive the server.
+  const ModelRegistry* models = nullptr;
   std::string launcher = "in-process";  // or "mpirun" (server/solve_launcher.h)
   MpirunOptions mpirun;                 // with launcher "mpirun"
 };

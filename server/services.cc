@@ -186,10 +186,10 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
   FillCandidates(k.disturbance_variables, k.disturbances, info->mutable_disturbances());
   info->set_spec_json(k.spec_json);
   v1::SolverStats* s = info->mutable_stats();
-  s->set_scheme(k.stats.scheme);
-  s->set_time_step(k.stats.time_step);
+  s->set_scheme(SchemeName(k.stats.scheme));
+  s->set_time_step(TimeStepName(k.stats.time_step));
   s->set_description(k.stats.description);
-  s->set_stop_reason(k.stats.stop_reason);
+  s->set_stop_reason(StopReasonName(k.stats.stop_reason));
   s->set_threads(k.stats.threads);
   s->set_iterations(k.stats.iterations);
   s->set_setup_seconds(k.stats.setup_seconds);
@@ -201,11 +201,11 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
   s->set_residual(k.stats.residual);
   s->set_kernel_nodes(k.stats.kernel_nodes);
   s->set_kernel_fraction(k.stats.kernel_fraction);
-  s->set_acceleration(k.stats.acceleration);
+  s->set_acceleration(AccelerationName(k.stats.acceleration));
   s->set_extrapolation_jumps(k.stats.extrapolation_jumps);
   s->set_extrapolation_undone(k.stats.extrapolation_undone);
-  s->set_algorithm(k.stats.algorithm);
-  s->set_soundness(k.stats.soundness);
+  s->set_algorithm(AlgorithmName(k.stats.algorithm));
+  s->set_soundness(SoundnessName(k.stats.soundness));
   s->set_bounds(k.stats.bounds);
   info->set_complete(k.complete);
   info->set_nodes(k.grid.size());

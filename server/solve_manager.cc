@@ -44,10 +44,11 @@ absl::StatusOr<v1::ProblemSpec> JobSpec(const std::string& spec_json, int thread
   return spec;
 }
 
-absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads) {
+absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads,
+                                        const ModelRegistry& registry) {
   absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, threads);
   if (!spec.ok()) return spec.status();
-  return BuildProblem(*spec);
+  return BuildProblem(*spec, registry);
 }
 
 }  // namespace
@@ -152,7 +153,7 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
   const std::string json = SpecToJson(spec);
   // Every check BuildProblem makes (fields, units, the memory budget) happens here, before
   // the job exists, so a bad spec is the caller's error and never a FAILED job.
-  absl::StatusOr<Problem> problem = BuildJobProblem(json, options_.threads);
+  absl::StatusOr<Problem> problem = BuildJobProblem(json, options_.threads, kernels_->registry());
   if (!problem.ok()) {
     // An unknown model is the spec's fault here, not a missing resource of the server.
     const absl::StatusCode code = problem.status().code() == absl::StatusCode::kNotFound
@@ -321,7 +322,7 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
   std::error_code exists_ec;
   if (fs::exists(CheckpointPath(id), exists_ec)) checkpoint_path = CheckpointPath(id);
   absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, options_.threads);
-  absl::StatusOr<Problem> problem = spec.ok() ? BuildProblem(*spec) : spec.status();
+  absl::StatusOr<Problem> problem = spec.ok() ? BuildProblem(*spec, kernels_->registry()) : spec.status();
   if (!problem.ok()) {
     Finish(e, v1::FAILED, absl::StrCat("spec: ", problem.status().message()));
     return;

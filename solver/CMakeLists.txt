@@ -14,6 +14,7 @@ add_library(viab_solver
   discriminating_scheme.cc
   solver.cc
   acceleration.cc
+  kinds.cc
   kernel.cc
   feedback.cc
   kernel_io.cc

@@ -102,7 +102,7 @@ class DiscriminatingScheme : public Scheme {
     std::memcpy(v_.data() + k * grid_.stride(0), in, grid_.stride(0) * sizeof(float));
   }
   double value_bound() const override { return exit_; }
-  const char* soundness() const override { return soundness_; }
+  Soundness soundness() const override { return soundness_; }
   std::string bounds_source() const override { return geo_.bounds.source; }
 
  private:
@@ -121,7 +121,7 @@ class DiscriminatingScheme : public Scheme {
   KernelGeometry geo_;
   const bool outer_;
   const int threads_;
-  const char* soundness_ = "none";
+  Soundness soundness_ = Soundness::kNone;
 
   std::vector<int> window_;       // filter half-width per axis, nodes
   std::vector<int> reduced_;      // axes f depends on
@@ -438,7 +438,8 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   }
   // The soundness claims' assumptions (docs/solver.md): OUTER needs f affine in u (the
   // quantisation term covers the control box's velocities only then).
-  soundness_ = outer_ ? (p_.model->affine_in_controls() ? "outer" : "none") : "inner";
+  soundness_ = outer_ ? (p_.model->affine_in_controls() ? Soundness::kOuter : Soundness::kNone)
+                      : Soundness::kInner;
   InitialValues();
   if (initial != nullptr) {
     if (initial->size() != v_.size()) {

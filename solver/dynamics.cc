@@ -16,13 +16,12 @@ Structure Structure::Dense(int n, int np, int nq) {
   return s;
 }
 
-ModelRegistry& ModelRegistry::Global() {
-  static ModelRegistry* registry = new ModelRegistry();
-  return *registry;
-}
-
 absl::Status ModelRegistry::Register(ModelEntry entry) {
-  if (entries_.count(entry.name) != 0) return absl::OkStatus();  // idempotent
+  if (entry.name.empty()) return absl::InvalidArgumentError("model: a name is required");
+  if (entries_.count(entry.name) != 0) {
+    return absl::AlreadyExistsError(
+        absl::StrCat("model '", entry.name, "': already registered (two models, one name)"));
+  }
   std::string name = entry.name;
   entries_.emplace(std::move(name), std::move(entry));
   return absl::OkStatus();

@@ -98,13 +98,14 @@ struct ModelEntry {
   DynamicsFactory factory;
 };
 
-// Process-wide registry. Registration happens explicitly (RegisterExampleModels,
-// RegisterAircraftModels, ...) from main(), so that no model depends on static-init order
-// or on the linker keeping an unreferenced object.
+// The models a program knows by name. Each program builds its own in main()
+// (RegisterExampleModels, RegisterAircraftModels, ...) and passes it, by const reference, to
+// whatever creates models from names (BuildProblem, the kernel store, the kernel oracle): no
+// process-wide instance, no static-init order, and a test's registry is its own.
 class ModelRegistry {
  public:
-  static ModelRegistry& Global();
-
+  // ALREADY_EXISTS naming the model when the name is taken: two models under one name would
+  // make a kernel file's model name ambiguous.
   absl::Status Register(ModelEntry entry);
   absl::StatusOr<std::unique_ptr<Dynamics>> Create(const std::string& name,
                                                    const Parameters& params) const;

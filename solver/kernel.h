@@ -13,18 +13,19 @@
 #include "absl/types/span.h"
 #include "solver/dynamics.h"
 #include "solver/grid.h"
+#include "solver/kinds.h"
 #include "solver/sets.h"
 
 namespace viab {
 
 struct SolveStats {
-  std::string algorithm = "upwind";   // "upwind" (eq. 9) | "outer" | "inner"
-  std::string soundness = "none";     // "outer" | "inner" | "none" (what the kernel is known to be)
-  std::string bounds;                 // the soundness constants: "declared" | "estimated" | ""
-  std::string scheme;                 // "fast" | "reference"
-  std::string time_step;              // "local_solve" | "local_cfl" | "global_cfl" | "fixed"
-  std::string description;            // the scheme's own account of its layout
-  std::string acceleration = "none";  // "none" | "tail_extrapolation"
+  AlgorithmKind algorithm = AlgorithmKind::kUpwind;
+  Soundness soundness = Soundness::kNone;
+  std::string bounds;  // the soundness constants: "declared" | "estimated" | ""
+  SchemeKind scheme = SchemeKind::kFast;
+  TimeStepKind time_step = TimeStepKind::kLocalCfl;
+  std::string description;  // the scheme's own account of its layout
+  AccelerationKind acceleration = AccelerationKind::kNone;
   uint64_t extrapolation_jumps = 0;   // kept
   uint64_t extrapolation_undone = 0;  // failed their check, put back
   int threads = 0;
@@ -37,9 +38,7 @@ struct SolveStats {
   double residual = 0;                  // last sweep, same measure as tolerance
   int64_t kernel_nodes = 0;
   double kernel_fraction = 0;
-  // converged (eq. 9: the residual under the tolerance) | fixed_point (OUTER, INNER: a
-  // sweep changed no node) | max_iterations | max_wall_time | horizon | interrupted
-  std::string stop_reason;
+  StopReason stop_reason = StopReason::kNone;
   std::vector<double> residual_history;  // per sweep, per 0.01 s
   std::vector<int64_t> kernel_history;   // nodes with V <= 0 after each sweep
 };

@@ -292,14 +292,14 @@ bool WriteFile(const Kernel& k, const std::string& path) {
   {
     const SolveStats& s = k.stats;
     Handle st(H5Gcreate2(f, "stats", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    ok = ok && st.ok() && WriteStringAttr(st.get(), "algorithm", s.algorithm) &&
-         WriteStringAttr(st.get(), "soundness", s.soundness) &&
+    ok = ok && st.ok() && WriteStringAttr(st.get(), "algorithm", AlgorithmName(s.algorithm)) &&
+         WriteStringAttr(st.get(), "soundness", SoundnessName(s.soundness)) &&
          WriteStringAttr(st.get(), "bounds", s.bounds) &&
-         WriteStringAttr(st.get(), "scheme", s.scheme) &&
-         WriteStringAttr(st.get(), "time_step", s.time_step) &&
+         WriteStringAttr(st.get(), "scheme", SchemeName(s.scheme)) &&
+         WriteStringAttr(st.get(), "time_step", TimeStepName(s.time_step)) &&
          WriteStringAttr(st.get(), "description", s.description) &&
-         WriteStringAttr(st.get(), "stop_reason", s.stop_reason) &&
-         WriteStringAttr(st.get(), "acceleration", s.acceleration) &&
+         WriteStringAttr(st.get(), "stop_reason", StopReasonName(s.stop_reason)) &&
+         WriteStringAttr(st.get(), "acceleration", AccelerationName(s.acceleration)) &&
          WriteScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64,
                                    s.extrapolation_jumps) &&
          WriteScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64,
@@ -546,14 +546,34 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
     bool optional;  // absent in files written before the field existed: the default stays
   };
   // Files written before the kernel algorithms existed are eq. (9)'s, with no claim.
-  for (Text t : {Text{"scheme", &s.scheme, false}, Text{"time_step", &s.time_step, false},
+  std::string scheme, time_step, stop_reason, algorithm = "upwind", soundness = "none";
+  for (Text t : {Text{"scheme", &scheme, false}, Text{"time_step", &time_step, false},
                  Text{"description", &s.description, false},
-                 Text{"stop_reason", &s.stop_reason, false}, Text{"algorithm", &s.algorithm, true},
-                 Text{"soundness", &s.soundness, true}, Text{"bounds", &s.bounds, true}}) {
+                 Text{"stop_reason", &stop_reason, false}, Text{"algorithm", &algorithm, true},
+                 Text{"soundness", &soundness, true}, Text{"bounds", &s.bounds, true}}) {
     if (t.optional && H5Aexists(st.get(), t.name) <= 0) continue;
     ASSIGN_OR_RETURN(auto text, ReadStringAttr(st.get(), t.name));
     *t.out = text;
   }
+  // The names back to kinds: a name this build does not know is a damaged (or newer) file.
+  auto data_loss = [](const absl::Status& s) {
+    return absl::DataLossError(absl::StrCat("stats/", s.message()));
+  };
+  absl::StatusOr<SchemeKind> scheme_kind = ParseSchemeName(scheme);
+  absl::StatusOr<TimeStepKind> time_step_kind = ParseTimeStepName(time_step);
+  absl::StatusOr<StopReason> stop = ParseStopReasonName(stop_reason);
+  absl::StatusOr<AlgorithmKind> algorithm_kind = ParseAlgorithmName(algorithm);
+  absl::StatusOr<Soundness> soundness_kind = ParseSoundnessName(soundness);
+  for (const absl::Status* status :
+       {&scheme_kind.status(), &time_step_kind.status(), &stop.status(),
+        &algorithm_kind.status(), &soundness_kind.status()}) {
+    if (!status->ok()) return data_loss(*status);
+  }
+  s.scheme = *scheme_kind;
+  s.time_step = *time_step_kind;
+  s.stop_reason = *stop;
+  s.algorithm = *algorithm_kind;
+  s.soundness = *soundness_kind;
   ASSIGN_OR_RETURN(auto threads, ReadScalarAttr<int32_t>(st.get(), "threads", H5T_NATIVE_INT32));
   ASSIGN_OR_RETURN(auto iterations,
                    ReadScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64));
@@ -566,7 +586,9 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
                      ReadScalarAttr<uint64_t>(st.get(), "extrapolation_jumps", H5T_NATIVE_UINT64));
     ASSIGN_OR_RETURN(auto undone,
                      ReadScalarAttr<uint64_t>(st.get(), "extrapolation_undone", H5T_NATIVE_UINT64));
-    s.acceleration = acceleration;
+    absl::StatusOr<AccelerationKind> acceleration_kind = ParseAccelerationName(acceleration);
+    if (!acceleration_kind.ok()) return data_loss(acceleration_kind.status());
+    s.acceleration = *acceleration_kind;
     s.extrapolation_jumps = jumps;
     s.extrapolation_undone = undone;
   }

@@ -132,34 +132,6 @@ absl::Status CheckKernelAlgorithm(const viab::v1::SolverOptions& o, bool model_c
 
 }  // namespace
 
-const char* SchemeName(SchemeKind s) { return s == SchemeKind::kFast ? "fast" : "reference"; }
-
-const char* TimeStepName(TimeStepKind t) {
-  switch (t) {
-    case TimeStepKind::kLocalCfl:
-      return "local_cfl";
-    case TimeStepKind::kGlobalCfl:
-      return "global_cfl";
-    case TimeStepKind::kFixed:
-      return "fixed";
-    case TimeStepKind::kLocalSolve:
-      return "local_solve";
-  }
-  return "?";
-}
-
-const char* AlgorithmName(AlgorithmKind a) {
-  switch (a) {
-    case AlgorithmKind::kUpwind:
-      return "upwind";
-    case AlgorithmKind::kOuter:
-      return "outer";
-    case AlgorithmKind::kInner:
-      return "inner";
-  }
-  return "?";
-}
-
 absl::StatusOr<viab::v1::ProblemSpec> ParseSpecJson(absl::string_view json) {
   viab::v1::ProblemSpec spec;
   google::protobuf::util::JsonParseOptions options;

@@ -13,20 +13,11 @@
 #include "absl/strings/string_view.h"
 #include "solver/dynamics.h"
 #include "solver/grid.h"
+#include "solver/kinds.h"
 #include "solver/sets.h"
 #include "viab/v1/problem.pb.h"
 
 namespace viab {
-
-enum class SchemeKind { kFast, kReference };
-enum class TimeStepKind { kLocalCfl, kGlobalCfl, kFixed, kLocalSolve };
-// What the solve computes: eq. (9) (no soundness claim), or the outer / inner kernels of
-// solver/discriminating_scheme.h.
-enum class AlgorithmKind { kUpwind, kOuter, kInner };
-
-const char* SchemeName(SchemeKind s);
-const char* TimeStepName(TimeStepKind t);
-const char* AlgorithmName(AlgorithmKind a);
 
 // The pseudo-time over which the paper measures its tolerance (its delta, 0.01 s).
 constexpr double kToleranceReferenceStep = 0.01;
@@ -100,7 +91,7 @@ absl::StatusOr<viab::v1::ProblemSpec> ParseSpecJson(absl::string_view json);
 std::string SpecToJson(const viab::v1::ProblemSpec& spec);
 
 absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
-                                     const ModelRegistry& registry = ModelRegistry::Global());
+                                     const ModelRegistry& registry);
 
 // Bytes the chosen scheme needs at least (the value arrays); BuildProblem refuses a
 // problem above the budget with RESOURCE_EXHAUSTED.

@@ -51,9 +51,9 @@ class Scheme {
   // A bound no iterate and no fixed point exceeds: the largest of g and the ghost values
   // (each update is a convex combination of neighbours, ghosts and g).
   virtual double value_bound() const { return std::numeric_limits<double>::infinity(); }
-  // What the fixed point is known to be ("outer", "inner", "none") and where the constants
-  // behind that claim came from ("declared", "estimated"; empty for eq. 9).
-  virtual const char* soundness() const { return "none"; }
+  // What the fixed point is known to be and where the constants behind that claim came from
+  // ("declared", "estimated"; empty for eq. 9).
+  virtual Soundness soundness() const { return Soundness::kNone; }
   virtual std::string bounds_source() const { return ""; }
 };
 

@@ -112,13 +112,13 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
   const bool root = collective.root();
   SolveStats stats;
   if (resume != nullptr) stats = resume->stats;
-  stats.algorithm = AlgorithmName(set.algorithm);
+  stats.algorithm = set.algorithm;
   stats.soundness = scheme.soundness();
   stats.bounds = scheme.bounds_source();
-  stats.scheme = SchemeName(set.scheme);
-  stats.time_step = set.algorithm == AlgorithmKind::kUpwind ? TimeStepName(set.time_step)
-                    : set.time_step == TimeStepKind::kFixed ? "fixed"
-                                                            : "preset";
+  stats.scheme = set.scheme;
+  stats.time_step = set.algorithm == AlgorithmKind::kUpwind ? set.time_step
+                    : set.time_step == TimeStepKind::kFixed ? TimeStepKind::kFixed
+                                                            : TimeStepKind::kPreset;
   stats.description = scheme.Describe() + about;
   stats.threads = scheme.threads();
   stats.delta_min = scheme.min_delta();
@@ -149,10 +149,10 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
   };
   const uint64_t jumps_before = stats.extrapolation_jumps;
   const uint64_t undone_before = stats.extrapolation_undone;
-  if (accelerate) stats.acceleration = "tail_extrapolation";
+  if (accelerate) stats.acceleration = AccelerationKind::kTailExtrapolation;
   while (true) {
     if (horizon_steps > 0 && stats.iterations >= horizon_steps) {
-      stats.stop_reason = "horizon";
+      stats.stop_reason = StopReason::kHorizon;
       break;
     }
     const SweepStats sweep = scheme.Sweep();
@@ -195,23 +195,23 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
     if (exact) {
       // A scheme that reaches its fixed point exactly stops there and nowhere else.
       if (counts[2] == 0) {
-        stats.stop_reason = "fixed_point";
+        stats.stop_reason = StopReason::kFixedPoint;
         break;
       }
     } else if (horizon_steps == 0 && settled && residual_rate <= set.tolerance_rate()) {
-      stats.stop_reason = "converged";
+      stats.stop_reason = StopReason::kConverged;
       break;
     }
     if (set.max_iterations > 0 && stats.iterations >= set.max_iterations) {
-      stats.stop_reason = "max_iterations";
+      stats.stop_reason = StopReason::kMaxIterations;
       break;
     }
     if (flags[2] > 0) {
-      stats.stop_reason = "max_wall_time";
+      stats.stop_reason = StopReason::kMaxWallTime;
       break;
     }
     if (flags[1] > 0) {
-      stats.stop_reason = "interrupted";
+      stats.stop_reason = StopReason::kInterrupted;
       break;
     }
     if (flags[3] > 0 && settled) {
@@ -219,7 +219,7 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
       if (root) {
         SolveStats partial = stats;
         partial.wall_seconds = previous_wall + Seconds(start);
-        partial.stop_reason = "checkpoint";
+        partial.stop_reason = StopReason::kCheckpoint;
         control.on_checkpoint(KernelFromValues(problem, std::move(all), partial, false));
       }
       last_checkpoint = Clock::now();
@@ -229,7 +229,7 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
   std::vector<float> all = collective.Gather(scheme);
   if (!root) return std::optional<Kernel>();
   stats.wall_seconds = previous_wall + Seconds(start);
-  const bool complete = stats.stop_reason != "interrupted";
+  const bool complete = stats.stop_reason != StopReason::kInterrupted;
   return std::optional<Kernel>(
       KernelFromValues(problem, std::move(all), std::move(stats), complete));
 }

@@ -83,8 +83,12 @@ void PrintSummary(const sim::FlightResult& r) {
 }  // namespace viab
 
 int main(int argc, char** argv) {
-  viab::RegisterExampleModels();
-  viab::RegisterAircraftModels();
+  // A kernel file's model is rebuilt from these (a served kernel's lives on the server).
+  viab::ModelRegistry models;
+  for (const absl::Status& s :
+       {viab::RegisterExampleModels(models), viab::RegisterAircraftModels(models)}) {
+    if (!s.ok()) return viab::Fail(s);
+  }
   CLI::App app{"viabsim: the 6-DOF aircraft flown by a viability kernel's feedback"};
   std::string kernel_path, out_dir = "out/flight";
   std::vector<std::string> winds = {"none"};
@@ -185,7 +189,7 @@ int main(int argc, char** argv) {
   }
   absl::StatusOr<std::unique_ptr<viab::sim::KernelOracle>> kernel;
   if (server.empty()) {
-    kernel = viab::sim::LocalKernelOracle::Open(kernel_path);
+    kernel = viab::sim::LocalKernelOracle::Open(kernel_path, models);
   } else {
     viab::client::ClientOptions options;
     options.target = server;

@@ -81,26 +81,31 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
                    (*vars)[j].unit.c_str());
     }
   }
-  std::fprintf(out, "algorithm  %s, soundness %s%s%s\n", s.algorithm.c_str(), s.soundness.c_str(),
+  std::fprintf(out, "algorithm  %s, soundness %s%s%s\n", AlgorithmName(s.algorithm),
+               SoundnessName(s.soundness),
                s.bounds.empty() ? "" : ", bounds ", s.bounds.c_str());
   std::fprintf(out, "solver     %s, time step %s (delta %.3g .. %.3g s), %d threads\n",
-               s.scheme.c_str(), s.time_step.c_str(), s.delta_min, s.delta_max, s.threads);
-  if (s.acceleration != "none") {
-    std::fprintf(out, "accelerate %s: %llu jumps kept, %llu undone\n", s.acceleration.c_str(),
+               SchemeName(s.scheme), TimeStepName(s.time_step), s.delta_min, s.delta_max,
+               s.threads);
+  if (s.acceleration != AccelerationKind::kNone) {
+    std::fprintf(out, "accelerate %s: %llu jumps kept, %llu undone\n",
+                 AccelerationName(s.acceleration),
                  static_cast<unsigned long long>(s.extrapolation_jumps),
                  static_cast<unsigned long long>(s.extrapolation_undone));
   }
-  if (s.stop_reason == "fixed_point") {
+  if (s.stop_reason == StopReason::kFixedPoint) {
     std::fprintf(out,
                  "stopped    fixed point reached after %llu sweeps (the last changed no node)\n",
                  static_cast<unsigned long long>(s.iterations));
   } else if (s.horizon > 0) {
-    std::fprintf(out, "stopped    %s after %llu steps of %.4g s = %g s\n", s.stop_reason.c_str(),
+    std::fprintf(out, "stopped    %s after %llu steps of %.4g s = %g s\n",
+                 StopReasonName(s.stop_reason),
                  static_cast<unsigned long long>(s.iterations), s.delta_min, s.horizon);
   } else {
     std::fprintf(out,
                  "stopped    %s after %llu iterations, residual %.3e per 0.01 s (tolerance %.1e)\n",
-                 s.stop_reason.c_str(), static_cast<unsigned long long>(s.iterations), s.residual,
+                 StopReasonName(s.stop_reason), static_cast<unsigned long long>(s.iterations),
+                 s.residual,
                  s.tolerance);
   }
   std::fprintf(out, "time       %.2f s wall (%.2f s setup)\n", s.wall_seconds, s.setup_seconds);
@@ -131,8 +136,10 @@ std::string InfoJson(const Kernel& k) {
       "\"time_step\": \"%s\", \"delta_min_s\": %.6g, \"delta_max_s\": %.6g, "
       "\"iterations\": %d, \"stop_reason\": \"%s\", \"residual\": %.6g, \"tolerance\": %.6g, "
       "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f}",
-      k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes, s.algorithm, s.soundness,
-      s.bounds, s.scheme, s.time_step, s.delta_min, s.delta_max, s.iterations, s.stop_reason,
+      k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes,
+      AlgorithmName(s.algorithm), SoundnessName(s.soundness), s.bounds, SchemeName(s.scheme),
+      TimeStepName(s.time_step), s.delta_min, s.delta_max, s.iterations,
+      StopReasonName(s.stop_reason),
       s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes, s.kernel_fraction);
 }
 
@@ -146,7 +153,8 @@ struct SolveFlags {
   bool progress_lines = false;
 };
 
-int RunSolve(const std::string& spec_path, const std::string& out, const SolveFlags& flags) {
+int RunSolve(const std::string& spec_path, const std::string& out, const SolveFlags& flags,
+             const ModelRegistry& models) {
   const int threads = flags.threads;
   const bool quiet = flags.quiet;
   const std::string cp = flags.checkpoint.empty() ? CheckpointPath(out) : flags.checkpoint;
@@ -156,7 +164,7 @@ int RunSolve(const std::string& spec_path, const std::string& out, const SolveFl
   if (!spec.ok())
     return Fail(absl::InvalidArgumentError(absl::StrCat(spec_path, ": ", spec.status().message())));
   if (threads > 0) spec->mutable_solver()->set_threads(threads);
-  absl::StatusOr<Problem> problem = BuildProblem(*spec);
+  absl::StatusOr<Problem> problem = BuildProblem(*spec, models);
   if (!problem.ok()) {
     return Fail(absl::Status(problem.status().code(),
                              absl::StrCat(spec_path, ": ", problem.status().message())));
@@ -328,7 +336,7 @@ int RunHistory(const std::string& path, const std::string& out) {
   absl::Status s = plot::WritePanelsPng({r, kp}, out);
   if (!s.ok()) return Fail(s);
   std::printf("written %s (%zu sweeps, stopped: %s)\n", out.c_str(), residual.size(),
-              k->stats.stop_reason.c_str());
+              StopReasonName(k->stats.stop_reason));
   return 0;
 }
 
@@ -368,14 +376,14 @@ int RunValue(const std::string& path, const std::vector<std::string>& at) {
 // The constants behind an OUTER or INNER solve of a spec, before any work: the model's bounds
 // (declared or estimated), delta, the margins and the windows in cells, so that a user can
 // see which axis makes a kernel loose or empty and pick a grid or a delta.
-int RunGeometry(const std::string& spec_path) {
+int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
   absl::StatusOr<std::string> json = base::ReadFile(spec_path);
   if (!json.ok()) return Fail(json.status());
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(*json);
   if (!spec.ok()) {
     return Fail(absl::InvalidArgumentError(absl::StrCat(spec_path, ": ", spec.status().message())));
   }
-  absl::StatusOr<Problem> problem = BuildProblem(*spec);
+  absl::StatusOr<Problem> problem = BuildProblem(*spec, models);
   if (!problem.ok()) {
     return Fail(absl::Status(problem.status().code(),
                              absl::StrCat(spec_path, ": ", problem.status().message())));
@@ -409,9 +417,9 @@ int RunGeometry(const std::string& spec_path) {
   return 0;
 }
 
-int RunModels() {
-  for (const std::string& name : ModelRegistry::Global().Names()) {
-    const ModelEntry* e = ModelRegistry::Global().Find(name);
+int RunModels(const ModelRegistry& models) {
+  for (const std::string& name : models.Names()) {
+    const ModelEntry* e = models.Find(name);
     std::printf("%-20s %s\n", name.c_str(), e->description.c_str());
   }
   return 0;
@@ -421,8 +429,11 @@ int RunModels() {
 }  // namespace viab
 
 int main(int argc, char** argv) {
-  viab::RegisterExampleModels();
-  viab::RegisterAircraftModels();
+  viab::ModelRegistry registry;
+  for (const absl::Status& s :
+       {viab::RegisterExampleModels(registry), viab::RegisterAircraftModels(registry)}) {
+    if (!s.ok()) return viab::Fail(s);
+  }
   CLI::App app{"viabsolve: viability kernels of differential games on a grid"};
   app.require_subcommand(0, 1);
   std::string spec, out;
@@ -499,8 +510,8 @@ int main(int argc, char** argv) {
   if (info->parsed()) return viab::RunInfo(info_path, info_json);
   if (slice->parsed()) return viab::RunSlice(slice_path, x_axis, y_axis, at, slice_out);
   if (value->parsed()) return viab::RunValue(value_path, value_at);
-  if (models->parsed()) return viab::RunModels();
-  if (geometry->parsed()) return viab::RunGeometry(geometry_spec);
+  if (models->parsed()) return viab::RunModels(registry);
+  if (geometry->parsed()) return viab::RunGeometry(geometry_spec, registry);
   if (history->parsed()) return viab::RunHistory(history_path, history_out);
   if (spec.empty() || out.empty()) {
     std::fprintf(stderr, "viabsolve: error: give SPEC.json and -o KERNEL.h5 (see --help)\n");
@@ -508,5 +519,5 @@ int main(int argc, char** argv) {
   }
   flags.resume_flag = resume_opt->count() > 0;
   flags.progress_lines = progress_format == "lines";
-  return viab::RunSolve(spec, out, flags);
+  return viab::RunSolve(spec, out, flags, registry);
 }

@@ -81,8 +81,8 @@ Structure ReducedAircraft::structure() const {
   return s;
 }
 
-void RegisterAircraftModels(ModelRegistry& registry) {
-  (void)registry.Register(
+absl::Status RegisterAircraftModels(ModelRegistry& registry) {
+  return registry.Register(
       {"reduced_aircraft", "the paper's 7-state reduced transport aircraft (eqs. 14-32)",
        [](const Parameters& p) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
          absl::StatusOr<std::unique_ptr<ReducedAircraft>> m = ReducedAircraft::Create(p);

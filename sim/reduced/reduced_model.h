@@ -57,8 +57,8 @@ class ReducedAircraft : public Dynamics {
   std::vector<Variable> disturbances_ = {{"u_W", "m/s"}, {"v_W", "m/s"}, {"w_W", "m/s"}};
 };
 
-// Registers "reduced_aircraft".
-void RegisterAircraftModels(ModelRegistry& registry = ModelRegistry::Global());
+// Registers "reduced_aircraft" (ALREADY_EXISTS if the name is taken).
+absl::Status RegisterAircraftModels(ModelRegistry& registry);
 
 }  // namespace viab
 

@@ -47,9 +47,9 @@ class KernelOracle {
 class LocalKernelOracle : public KernelOracle {
  public:
   static absl::StatusOr<std::unique_ptr<LocalKernelOracle>> Open(
-      const std::string& path, const ModelRegistry& registry = ModelRegistry::Global());
+      const std::string& path, const ModelRegistry& registry);
   static absl::StatusOr<std::unique_ptr<LocalKernelOracle>> FromKernel(
-      Kernel kernel, const ModelRegistry& registry = ModelRegistry::Global());
+      Kernel kernel, const ModelRegistry& registry);
 
   const std::vector<Variable>& states() const override { return model_->states(); }
   const std::vector<double>& lower() const override { return lower_; }

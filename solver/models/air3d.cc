@@ -50,8 +50,8 @@ class Air3d : public Dynamics {
 
 }  // namespace
 
-void RegisterAir3d(ModelRegistry& registry) {
-  (void)registry.Register(
+absl::Status RegisterAir3d(ModelRegistry& registry) {
+  return registry.Register(
       {"air3d", "pursuit-evasion of two aircraft (Mitchell et al. 2005)",
        [](const Parameters& given) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
          absl::StatusOr<Parameters> p = MergeParameters(

@@ -54,8 +54,8 @@ bool DoubleIntegratorViable(double x, double y, double a_minus_b) {
   return stop <= 1 && stop >= -1;
 }
 
-void RegisterDoubleIntegrator(ModelRegistry& registry) {
-  (void)registry.Register(
+absl::Status RegisterDoubleIntegrator(ModelRegistry& registry) {
+  return registry.Register(
       {"double_integrator", "x' = y, y' = u + v; kernel known in closed form",
        [](const Parameters& given) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
          absl::StatusOr<Parameters> p = MergeParameters("double_integrator", {}, given);

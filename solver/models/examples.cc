@@ -1,15 +1,17 @@
 #include "solver/models/examples.h"
 
+#include "base/status_macros.h"
+
 namespace viab {
 
-void RegisterDoubleIntegrator(ModelRegistry& registry);
-void RegisterAir3d(ModelRegistry& registry);
-void RegisterLinearChain(ModelRegistry& registry);
+absl::Status RegisterDoubleIntegrator(ModelRegistry& registry);
+absl::Status RegisterAir3d(ModelRegistry& registry);
+absl::Status RegisterLinearChain(ModelRegistry& registry);
 
-void RegisterExampleModels(ModelRegistry& registry) {
-  RegisterDoubleIntegrator(registry);
-  RegisterAir3d(registry);
-  RegisterLinearChain(registry);
+absl::Status RegisterExampleModels(ModelRegistry& registry) {
+  RETURN_IF_ERROR(RegisterDoubleIntegrator(registry));
+  RETURN_IF_ERROR(RegisterAir3d(registry));
+  return RegisterLinearChain(registry);
 }
 
 }  // namespace viab

@@ -9,7 +9,9 @@
 
 namespace viab {
 
-void RegisterExampleModels(ModelRegistry& registry = ModelRegistry::Global());
+// Registers double_integrator, air3d and linear_chain; the first Register error (a name
+// already taken) is returned.
+absl::Status RegisterExampleModels(ModelRegistry& registry);
 
 // The double integrator's kernel in closed form: with braking authority a - b > 0 the
 // state can stop before either wall iff x + y|y| / (2 (a - b)) stays in [-1, 1] (box

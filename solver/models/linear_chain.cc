@@ -77,8 +77,8 @@ class LinearChain : public Dynamics {
 
 }  // namespace
 
-void RegisterLinearChain(ModelRegistry& registry) {
-  (void)registry.Register(
+absl::Status RegisterLinearChain(ModelRegistry& registry) {
+  return registry.Register(
       {"linear_chain", "damped n-state chain for benchmarks (parameter 'states')",
        [](const Parameters& given) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
          absl::StatusOr<Parameters> p =

@@ -10,9 +10,15 @@
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 
+namespace {
+viab::ModelRegistry& Models() {
+  static viab::ModelRegistry* models = new viab::ModelRegistry;
+  return *models;
+}
+}  // namespace
+
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  viab::RegisterExampleModels();
-  return 0;
+  return viab::RegisterExampleModels(Models()).ok() ? 0 : 1;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -24,7 +30,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::fprintf(stderr, "round trip failed: %s\n", std::string(again.status().message()).c_str());
     std::abort();
   }
-  absl::StatusOr<viab::Problem> problem = viab::BuildProblem(*spec);
+  absl::StatusOr<viab::Problem> problem = viab::BuildProblem(*spec, Models());
   (void)problem;
   return 0;
 }

@@ -23,6 +23,7 @@
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
+#include "tests/solver/test_specs.h"
 
 namespace viab {
 namespace {
@@ -90,7 +91,6 @@ std::vector<std::string> TempFiles(const std::string& dir) {
 }
 
 TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
-  RegisterExampleModels();
   const std::string store = testing::TempDir("fault-write");
   ServerProcess server(store, {"--threads", "2", "--checkpoint-every", "600"});
   ASSERT_TRUE(server.Start()) << server.Log();
@@ -163,7 +163,6 @@ TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
 }
 
 TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
-  RegisterExampleModels();
   const std::string store = testing::TempDir("fault-corrupt");
   ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
   ASSERT_TRUE(server.Start()) << server.Log();
@@ -222,7 +221,6 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
 }
 
 TEST(Faults, RestartUnderQueryLoad) {
-  RegisterExampleModels();
   const std::string store = testing::TempDir("fault-restart");
   ServerProcess server(store, {"--threads", "2"});
   ASSERT_TRUE(server.Start()) << server.Log();

@@ -20,6 +20,7 @@
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
+#include "tests/solver/test_specs.h"
 #include "viab/v1/solve_service.grpc.pb.h"
 
 namespace viab {
@@ -85,7 +86,6 @@ v1::Job WaitFor(ViabClient& c, const std::string& id,
 class ServerApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    RegisterExampleModels();
     store_ = new std::string(testing::TempDir("api"));
     server_ = new ServerProcess(*store_, {"--token", kToken, "--max-batch", "64", "--threads", "2",
                                           "--rescan-every", "0.2"});
@@ -145,7 +145,7 @@ TEST_F(ServerApi, ListsAndDescribesTheSolvedKernel) {
 }
 
 TEST_F(ServerApi, ValueAndFeedbackAgreeWithTheKernelFile) {
-  auto model = ModelRegistry::Global().Create("double_integrator", local_->parameters);
+  auto model = viab::testing::ExampleModels().Create("double_integrator", local_->parameters);
   ASSERT_TRUE(model.ok());
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> d(-1.1, 1.1);
@@ -178,7 +178,7 @@ TEST_F(ServerApi, ValueAndFeedbackAgreeWithTheKernelFile) {
 // safety filter with its hysteresis passed back, an extra disturbance) answers what
 // ComputeFeedback answers locally; a bad policy is refused, naming its field.
 TEST_F(ServerApi, FeedbackPoliciesAgreeWithTheSolver) {
-  auto model = ModelRegistry::Global().Create("double_integrator", local_->parameters);
+  auto model = viab::testing::ExampleModels().Create("double_integrator", local_->parameters);
   ASSERT_TRUE(model.ok());
   FeedbackPolicy lookahead;
   lookahead.rule = FeedbackRule::kLookahead;
@@ -444,7 +444,6 @@ TEST_F(ServerApi, DownloadReassemblesABigKernelAndDeleteRemovesIt) {
 
 // The lifecycle: one server, restarted on the same store.
 TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
-  RegisterExampleModels();
   const std::string store = testing::TempDir("life");
   const std::vector<std::string> args = {"--token", kToken, "--threads", "1", "--checkpoint-every",
                                          "1"};

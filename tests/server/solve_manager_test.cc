@@ -10,6 +10,7 @@
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
+#include "tests/solver/test_specs.h"
 
 namespace viab::server {
 namespace {
@@ -37,7 +38,6 @@ v1::Job WaitFinal(SolveManager& m, const std::string& id) {
 }
 
 TEST(SolveManager, RestartRequeuesRunningJobsAndGivesUpAfterTooManyCrashes) {
-  RegisterExampleModels();
   const std::string dir = viab::testing::TempDir("manager");
   std::filesystem::create_directories(dir + "/.jobs");
   std::string fresh_id, crashed_id, done_id, garbage_id;
@@ -58,7 +58,7 @@ TEST(SolveManager, RestartRequeuesRunningJobsAndGivesUpAfterTooManyCrashes) {
 
   auto db = JobStore::Open(dir + "/.jobs/jobs.db");
   ASSERT_TRUE(db.ok());
-  KernelStore kernels(dir);
+  KernelStore kernels(dir, viab::testing::ExampleModels());
   SolveOptions options;
   options.threads = 1;
   SolveManager manager(&kernels, db->get(), options);

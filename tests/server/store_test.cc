@@ -19,6 +19,7 @@
 #include "solver/problem.h"
 #include "solver/solver.h"
 #include "tests/server/server_process.h"
+#include "tests/solver/test_specs.h"
 
 namespace viab::server {
 namespace {
@@ -26,13 +27,12 @@ namespace {
 namespace fs = std::filesystem;
 
 Kernel SolveDoubleIntegrator(int nodes) {
-  RegisterExampleModels();
   absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(viab::testing::ReadFile(
       std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
   EXPECT_TRUE(spec.ok()) << spec.status();
   if (!spec.ok()) return Kernel();
   for (v1::Axis& a : *spec->mutable_axes()) a.set_nodes(nodes);
-  absl::StatusOr<Problem> problem = BuildProblem(*spec);
+  absl::StatusOr<Problem> problem = BuildProblem(*spec, viab::testing::ExampleModels());
   EXPECT_TRUE(problem.ok()) << problem.status();
   if (!problem.ok()) return Kernel();
   absl::StatusOr<Kernel> kernel = Solve(*problem);
@@ -53,7 +53,7 @@ TEST(KernelStoreTest, NamesThatAreNotFileNamesAreRefused) {
 
 TEST(KernelStoreTest, PutGetListDeleteAndHandlesOutliveTheFile) {
   const std::string dir = viab::testing::TempDir("store-put");
-  KernelStore store(dir);
+  KernelStore store(dir, viab::testing::ExampleModels());
   const Kernel k = SolveDoubleIntegrator(41);
   ASSERT_TRUE(store.Put("di", k).ok());
   EXPECT_TRUE(fs::exists(store.PathOf("di")));
@@ -78,7 +78,7 @@ TEST(KernelStoreTest, PutGetListDeleteAndHandlesOutliveTheFile) {
 
 TEST(KernelStoreTest, RescanFollowsTheDirectoryAndLogsACorruptFileOnce) {
   const std::string dir = viab::testing::TempDir("store-rescan");
-  KernelStore store(dir);
+  KernelStore store(dir, viab::testing::ExampleModels());
   absl::StatusOr<int> n = store.LoadAll();
   ASSERT_TRUE(n.ok());
   EXPECT_EQ(*n, 0);
@@ -118,7 +118,7 @@ TEST(KernelStoreTest, RescanFollowsTheDirectoryAndLogsACorruptFileOnce) {
 TEST(KernelStoreTest, AdoptMovesAVerifiedFileAndLeavesABadOneWhereItWas) {
   const std::string dir = viab::testing::TempDir("store-adopt");
   fs::create_directories(dir + "/.jobs");
-  KernelStore store(dir);
+  KernelStore store(dir, viab::testing::ExampleModels());
   ASSERT_TRUE(WriteKernel(SolveDoubleIntegrator(21), dir + "/.jobs/7.out.h5").ok());
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> adopted =
       store.Adopt("job7", dir + "/.jobs/7.out.h5");
@@ -137,7 +137,7 @@ TEST(KernelStoreTest, AdoptMovesAVerifiedFileAndLeavesABadOneWhereItWas) {
 TEST(KernelStoreTest, StaleTemporariesAreRemovedAndNothingElse) {
   const std::string dir = viab::testing::TempDir("store-temps");
   fs::create_directories(dir + "/.jobs");
-  KernelStore store(dir);
+  KernelStore store(dir, viab::testing::ExampleModels());
   ASSERT_TRUE(store.Put("keep", SolveDoubleIntegrator(21)).ok());
   for (const std::string& t : {dir + "/.keep.h5.tmp.12345", dir + "/.jobs/.x.h5.tmp.999"}) {
     std::ofstream(t) << "half a kernel";

@@ -20,8 +20,8 @@ namespace viab::sim {
 inline ModelRegistry& Registry() {
   static ModelRegistry* registry = [] {
     auto* r = new ModelRegistry;
-    RegisterExampleModels(*r);
-    RegisterAircraftModels(*r);
+    EXPECT_TRUE(RegisterExampleModels(*r).ok());
+    EXPECT_TRUE(RegisterAircraftModels(*r).ok());
     return r;
   }();
   return *registry;

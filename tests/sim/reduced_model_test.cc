@@ -9,6 +9,7 @@
 #include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
+#include "tests/sim/aircraft_test_kernel.h"
 
 namespace viab {
 namespace {
@@ -43,7 +44,6 @@ absl::StatusOr<v1::ProblemSpec> ExampleSpec(const std::string& name) {
 // The paper's game (box, candidates) on a coarse 4x5x3x3x4x3x3 grid: small enough for the
 // reference scheme.
 absl::StatusOr<v1::ProblemSpec> CoarsePaperSpec() {
-  RegisterAircraftModels();
   absl::StatusOr<v1::ProblemSpec> spec = ExampleSpec("reduced_aircraft_paper.json");
   if (!spec.ok()) return spec;
   const int nodes[7] = {4, 5, 3, 3, 4, 3, 3};
@@ -53,7 +53,7 @@ absl::StatusOr<v1::ProblemSpec> CoarsePaperSpec() {
 
 // Builds and solves a spec; a failure is the calling test's.
 Kernel MustSolve(const v1::ProblemSpec& spec) {
-  absl::StatusOr<Problem> problem = BuildProblem(spec);
+  absl::StatusOr<Problem> problem = BuildProblem(spec, sim::Registry());
   EXPECT_TRUE(problem.ok()) << problem.status();
   if (!problem.ok()) return Kernel{};
   absl::StatusOr<Kernel> kernel = Solve(*problem);
@@ -156,11 +156,10 @@ TEST(ReducedModelTest, ParametersAreChecked) {
 }
 
 TEST(ReducedModelTest, ShippedSpecsBuild) {
-  RegisterAircraftModels();
   for (const char* path : {"reduced_aircraft_demo.json", "reduced_aircraft_paper.json"}) {
     auto spec = ExampleSpec(path);
     ASSERT_TRUE(spec.ok()) << spec.status();
-    auto problem = BuildProblem(*spec);
+    auto problem = BuildProblem(*spec, sim::Registry());
     ASSERT_TRUE(problem.ok()) << path << ": " << problem.status();
     EXPECT_EQ(problem->grid.dims(), 7);
   }
@@ -201,7 +200,7 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
     spec->mutable_solver()->set_scheme(scheme);
     spec->mutable_solver()->set_time_step(step);
     kernels.push_back(MustSolve(*spec));
-    ASSERT_EQ(kernels.back().stats.stop_reason, "converged");
+    ASSERT_EQ(kernels.back().stats.stop_reason, StopReason::kConverged);
   }
   for (int k = 1; k < 3; ++k) {
     const KernelDifference d = Compare(kernels[0], kernels[k]);
@@ -209,7 +208,7 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
     // All three stop at the tolerance, not at the fixed point: within the distance left.
     EXPECT_LT(d.max_abs, 5e-3) << k;
     std::cerr << "reference " << kernels[0].stats.iterations << " sweeps; fast "
-              << kernels[k].stats.time_step << " " << kernels[k].stats.iterations << ", max |dV| "
+              << TimeStepName(kernels[k].stats.time_step) << " " << kernels[k].stats.iterations << ", max |dV| "
               << d.max_abs << "\n";
   }
   EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
@@ -228,10 +227,10 @@ TEST(ReducedModelTest, TailExtrapolationKeepsTheKernel) {
   for (v1::Acceleration a : {v1::NO_ACCELERATION, v1::ACCELERATION_UNSPECIFIED}) {
     spec->mutable_solver()->set_acceleration(a);
     kernels.push_back(MustSolve(*spec));
-    ASSERT_EQ(kernels.back().stats.stop_reason, "converged");
+    ASSERT_EQ(kernels.back().stats.stop_reason, StopReason::kConverged);
   }
   const Kernel &plain = kernels[0], &fast = kernels[1];
-  EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
+  EXPECT_EQ(fast.stats.acceleration, AccelerationKind::kTailExtrapolation);
   EXPECT_GT(fast.stats.extrapolation_jumps, 0u);
   EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
   const KernelDifference d = Compare(plain, fast);
@@ -258,7 +257,7 @@ TEST(ReducedModelTest, HoldCandidatesHoldTheirStates) {
   absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();
   for (int j : {0, 2, 3}) spec->mutable_controls(j)->set_hold(true);
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, sim::Registry());
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_EQ(p->controls.size(), 3 * 1 * 3 * 3);
   // The last combination is hold on every held component: alpha_K and mu_K stand still.
@@ -288,12 +287,12 @@ TEST(ReducedModelTest, HoldIsRefusedWhereNothingIsHeld) {
   ASSERT_TRUE(spec.ok()) << spec.status();
   v1::ProblemSpec beta = *spec;
   beta.mutable_controls(1)->set_hold(true);  // beta_K is no state of the reduced model
-  absl::StatusOr<Problem> p = BuildProblem(beta);
+  absl::StatusOr<Problem> p = BuildProblem(beta, sim::Registry());
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.status().message().find("controls[1].hold"), std::string::npos) << p.status();
   v1::ProblemSpec wind = *spec;
   wind.mutable_disturbances(0)->set_hold(true);
-  p = BuildProblem(wind);
+  p = BuildProblem(wind, sim::Registry());
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.status().message().find("disturbances[0].hold"), std::string::npos) << p.status();
 }
@@ -310,7 +309,7 @@ namespace {
 TEST(ReducedModelTest, EstimatedBoundsCoverADenserSample) {
   absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, sim::Registry());
   ASSERT_TRUE(p.ok()) << p.status();
   const BoundsBox box = BoxOf(p->grid, p->controls, p->disturbances);
   const ResolvedBounds used = ResolveBounds(*p->model, box);

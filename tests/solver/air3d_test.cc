@@ -74,7 +74,7 @@ std::string ToolboxGridJson(int nx) { return Air3dJson(nx, (nx * 20 + 25) / 26, 
 Kernel MustSolve(const Problem& p) {
   absl::StatusOr<Kernel> k = Solve(p);
   EXPECT_TRUE(k.ok()) << k.status();
-  EXPECT_EQ(k->stats.stop_reason, "horizon");
+  EXPECT_EQ(k->stats.stop_reason, StopReason::kHorizon);
   return *std::move(k);
 }
 

@@ -67,10 +67,10 @@ TEST(DiscriminatingTest, InnerInsideExactInsideOuterAtFourResolutions) {
     SCOPED_TRACE(nodes);
     const Kernel outer = MustSolve(MustBuild(DoubleIntegrator(nodes, "OUTER")));
     const Kernel inner = MustSolve(MustBuild(DoubleIntegrator(nodes, "INNER")));
-    EXPECT_EQ(outer.stats.stop_reason, "fixed_point");
-    EXPECT_EQ(inner.stats.stop_reason, "fixed_point");
-    EXPECT_EQ(outer.stats.soundness, "outer");
-    EXPECT_EQ(inner.stats.soundness, "inner");
+    EXPECT_EQ(outer.stats.stop_reason, StopReason::kFixedPoint);
+    EXPECT_EQ(inner.stats.stop_reason, StopReason::kFixedPoint);
+    EXPECT_EQ(outer.stats.soundness, Soundness::kOuter);
+    EXPECT_EQ(inner.stats.soundness, Soundness::kInner);
     EXPECT_EQ(outer.stats.bounds, "declared");
     const Classified o = Classify(outer), i = Classify(inner);
     EXPECT_EQ(o.missed, 0) << "exact kernel nodes the outer kernel misses";
@@ -100,7 +100,7 @@ TEST(DiscriminatingTest, TheFixedPointIsExact) {
     SCOPED_TRACE(algorithm);
     const Problem p = MustBuild(DoubleIntegrator(101, algorithm));
     const Kernel k = MustSolve(p);
-    ASSERT_EQ(k.stats.stop_reason, "fixed_point");
+    ASSERT_EQ(k.stats.stop_reason, StopReason::kFixedPoint);
     // One more sweep from the result changes no node, and the values are levels of g (or
     // the exit value): the finite set the iteration lives in.
     absl::StatusOr<std::unique_ptr<Scheme>> again = MakeScheme(p, &k.values);
@@ -127,7 +127,6 @@ TEST(DiscriminatingTest, NestedLevelSetsAreKernelsOfScaledBoxes) {
 }
 
 TEST(DiscriminatingTest, LinearChainInnerInsideOuter) {
-  RegisterExampleModels();
   // The inner kernel is sensitive to delta (its windows are whole cells): the preset, tuned
   // for the outer margins, leaves it empty on this grid; 0.2 s holds 37 % of the nodes.
   auto spec = [](const char* algorithm) {
@@ -156,7 +155,6 @@ TEST(DiscriminatingTest, LinearChainInnerInsideOuter) {
 }
 
 TEST(DiscriminatingTest, DeclaredBoundsHold) {
-  RegisterExampleModels();
   for (const std::string& json :
        {DoubleIntegrator(11, "OUTER"),
         std::string(R"({"model": "linear_chain", "parameters": {"states": 4},
@@ -205,7 +203,6 @@ TEST(DiscriminatingTest, UnderdeclaredBoundsAreCaught) {
 }
 
 TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
-  RegisterExampleModels();
   struct Case {
     std::string solver, field;
   };
@@ -219,7 +216,7 @@ TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
     json.replace(json.find(R"("algorithm": "OUTER")"), 20, c.solver);
     absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(json);
     ASSERT_TRUE(spec.ok()) << spec.status();
-    absl::StatusOr<Problem> p = BuildProblem(*spec);
+    absl::StatusOr<Problem> p = BuildProblem(*spec, testing::ExampleModels());
     ASSERT_FALSE(p.ok()) << c.solver;
     EXPECT_NE(p.status().message().find(c.field), std::string::npos) << p.status();
   }
@@ -233,7 +230,7 @@ TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
     "disturbances": [{"lower": -1, "upper": 1, "count": 2}],
     "solver": {"algorithm": "INNER"}})");
   ASSERT_TRUE(spec.ok()) << spec.status();
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, testing::ExampleModels());
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.status().message().find("constraint"), std::string::npos) << p.status();
 }
@@ -244,11 +241,11 @@ TEST(DiscriminatingTest, TheFileRecordsAlgorithmAndSoundness) {
   ASSERT_TRUE(WriteKernel(k, path).ok());
   absl::StatusOr<Kernel> back = ReadKernel(path);
   ASSERT_TRUE(back.ok()) << back.status();
-  EXPECT_EQ(back->stats.algorithm, "inner");
-  EXPECT_EQ(back->stats.soundness, "inner");
+  EXPECT_EQ(back->stats.algorithm, AlgorithmKind::kInner);
+  EXPECT_EQ(back->stats.soundness, Soundness::kInner);
   EXPECT_EQ(back->stats.bounds, "declared");
-  EXPECT_EQ(back->stats.stop_reason, "fixed_point");
-  EXPECT_EQ(back->stats.time_step, "preset");
+  EXPECT_EQ(back->stats.stop_reason, StopReason::kFixedPoint);
+  EXPECT_EQ(back->stats.time_step, TimeStepKind::kPreset);
 }
 
 TEST(DiscriminatingTest, GeometryFollowsItsFormulas) {

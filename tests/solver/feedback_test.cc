@@ -26,7 +26,6 @@ struct Fixture {
 };
 const Fixture& DoubleIntegrator() {
   static const Fixture* f = [] {
-    RegisterExampleModels();
     auto* out = new Fixture{MustBuild(DoubleIntegratorJson(61)), {}};
     absl::StatusOr<Kernel> k = Solve(out->problem);
     EXPECT_TRUE(k.ok()) << k.status();

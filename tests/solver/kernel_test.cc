@@ -103,8 +103,8 @@ TEST(KernelFileTest, RoundTripKeepsEverything) {
   EXPECT_EQ(r->stats.iterations, k->stats.iterations);
   EXPECT_EQ(r->stats.residual_history, k->stats.residual_history);
   EXPECT_EQ(r->stats.kernel_history, k->stats.kernel_history);
-  EXPECT_EQ(r->stats.stop_reason, "converged");
-  EXPECT_EQ(r->stats.acceleration, "tail_extrapolation");
+  EXPECT_EQ(r->stats.stop_reason, StopReason::kConverged);
+  EXPECT_EQ(r->stats.acceleration, AccelerationKind::kTailExtrapolation);
   EXPECT_EQ(r->stats.extrapolation_jumps, k->stats.extrapolation_jumps);
   EXPECT_GT(r->stats.extrapolation_jumps, 0u);
   EXPECT_EQ(r->stats.extrapolation_undone, k->stats.extrapolation_undone);
@@ -171,7 +171,6 @@ TEST(KernelFileTest, WriteIntoMissingDirectoryFailsCleanly) {
 }
 
 TEST(FeedbackTest, DoubleIntegratorBrakesTowardsTheCentre) {
-  RegisterExampleModels();
   Problem p = MustBuild(DoubleIntegratorJson(61));
   absl::StatusOr<Kernel> k = Solve(p);
   ASSERT_TRUE(k.ok());

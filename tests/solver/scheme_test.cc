@@ -63,7 +63,7 @@ TEST(DoubleIntegratorTest, MisclassificationShrinksUnderRefinement) {
   std::vector<double> errors;
   for (int nodes : {21, 41, 81, 161}) {
     Kernel k = MustSolve(MustBuild(DoubleIntegratorJson(nodes)));
-    EXPECT_EQ(k.stats.stop_reason, "converged") << nodes;
+    EXPECT_EQ(k.stats.stop_reason, StopReason::kConverged) << nodes;
     const Misclassification m = Misclassified(k, 0.5);
     std::printf(
         "double integrator %3d x %3d: misclassified %.4f unsafe + %.4f conservative, "
@@ -112,7 +112,7 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
       "solver": {"scheme": "$0", "time_step": "$1", "tolerance": 1e-7, "acceleration": "$2"}})";
   Kernel ref = MustSolve(
       MustBuild(absl::Substitute(json, "REFERENCE", "LOCAL_CFL", "ACCELERATION_UNSPECIFIED")));
-  ASSERT_EQ(ref.stats.stop_reason, "converged");
+  ASSERT_EQ(ref.stats.stop_reason, StopReason::kConverged);
   // Plain LOCAL_CFL, then (the default) with tail extrapolation, LOCAL_CFL and LOCAL_SOLVE.
   uint64_t sweeps[3] = {0, 0, 0};
   for (int k = 0; k < 3; ++k) {
@@ -120,7 +120,7 @@ TEST(SchemeAgreementTest, ConvergedKernelAgreesOnAFourStateChain) {
     const char* acceleration = k == 0 ? "NO_ACCELERATION" : "TAIL_EXTRAPOLATION";
     Kernel fast = MustSolve(MustBuild(absl::Substitute(json, "FAST", step, acceleration)));
     EXPECT_EQ(fast.stats.extrapolation_undone, 0u) << step;
-    ASSERT_EQ(fast.stats.stop_reason, "converged") << step;
+    ASSERT_EQ(fast.stats.stop_reason, StopReason::kConverged) << step;
     const auto [sign, inside, max_diff] = Compare(ref, fast);
     EXPECT_GT(inside, 0);
     EXPECT_LT(inside, static_cast<int64_t>(ref.values.size()));
@@ -145,10 +145,10 @@ TEST(SchemeAgreementTest, TailExtrapolationKeepsTheKernel) {
   Kernel plain = MustSolve(MustBuild(
       DoubleIntegratorJson(101, 1.0, 0.5, "FAST", ", \"acceleration\": \"NO_ACCELERATION\"")));
   Kernel fast = MustSolve(MustBuild(DoubleIntegratorJson(101)));
-  ASSERT_EQ(plain.stats.stop_reason, "converged");
-  ASSERT_EQ(fast.stats.stop_reason, "converged");
-  EXPECT_EQ(plain.stats.acceleration, "none");
-  EXPECT_EQ(fast.stats.acceleration, "tail_extrapolation");
+  ASSERT_EQ(plain.stats.stop_reason, StopReason::kConverged);
+  ASSERT_EQ(fast.stats.stop_reason, StopReason::kConverged);
+  EXPECT_EQ(plain.stats.acceleration, AccelerationKind::kNone);
+  EXPECT_EQ(fast.stats.acceleration, AccelerationKind::kTailExtrapolation);
   EXPECT_EQ(fast.stats.extrapolation_undone, 0u);
   const auto [sign, inside, max_diff] = Compare(plain, fast);
   std::printf("double integrator 101 x 101: %llu sweeps plain, %llu with %llu jumps, max |dV| %g\n",
@@ -181,7 +181,7 @@ TEST(SchemeAgreementTest, SameIterateAtAFiniteHorizon) {
     Kernel ref = with("REFERENCE");
     Kernel fast = with("FAST");
     EXPECT_EQ(ref.stats.iterations, fast.stats.iterations);
-    EXPECT_EQ(ref.stats.stop_reason, "horizon");
+    EXPECT_EQ(ref.stats.stop_reason, StopReason::kHorizon);
     double max_diff = 0;
     int64_t sign = 0;
     for (size_t n = 0; n < ref.values.size(); ++n) {
@@ -261,11 +261,11 @@ TEST(SolverTest, StopsAtMaxIterationsAndResumesToTheSameKernel) {
   Problem capped =
       MustBuild(DoubleIntegratorJson(41, 1.0, 0.5, "FAST", ", \"max_iterations\": 20"));
   Kernel part = MustSolve(capped);
-  EXPECT_EQ(part.stats.stop_reason, "max_iterations");
+  EXPECT_EQ(part.stats.stop_reason, StopReason::kMaxIterations);
   EXPECT_EQ(part.stats.iterations, 20u);
   absl::StatusOr<Kernel> resumed = Solve(p, {}, &part);
   ASSERT_TRUE(resumed.ok()) << resumed.status();
-  EXPECT_EQ(resumed->stats.stop_reason, "converged");
+  EXPECT_EQ(resumed->stats.stop_reason, StopReason::kConverged);
   EXPECT_GT(resumed->stats.iterations, 20u);
   int64_t sign = 0;
   for (size_t n = 0; n < full.values.size(); ++n) {
@@ -288,7 +288,7 @@ TEST(SolverTest, StopFlagInterrupts) {
   control.stop = &stop;
   absl::StatusOr<Kernel> k = Solve(MustBuild(DoubleIntegratorJson(41)), control);
   ASSERT_TRUE(k.ok());
-  EXPECT_EQ(k->stats.stop_reason, "interrupted");
+  EXPECT_EQ(k->stats.stop_reason, StopReason::kInterrupted);
   EXPECT_FALSE(k->complete);
   EXPECT_EQ(k->stats.iterations, 1u);
 }

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "gtest/gtest.h"
+#include "tests/solver/test_specs.h"
 #include "solver/finite_differences.h"
 #include "solver/models/examples.h"
 
@@ -110,9 +111,8 @@ TEST(SeparationTest, SplitMinMaxEqualsDenseMinMax) {
 }
 
 TEST(SeparationTest, ExampleModelsDeclareTheirStructureTruthfully) {
-  RegisterExampleModels();
   for (const char* name : {"double_integrator", "air3d", "linear_chain"}) {
-    auto model = ModelRegistry::Global().Create(name, {});
+    auto model = testing::ExampleModels().Create(name, {});
     ASSERT_TRUE(model.ok()) << model.status();
     const int n = (*model)->states().size();
     const int np = (*model)->controls().size();

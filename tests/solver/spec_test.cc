@@ -13,10 +13,9 @@ namespace {
 using ::testing::HasSubstr;
 
 absl::Status BuildStatus(const std::string& json) {
-  RegisterExampleModels();
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(json);
   if (!spec.ok()) return spec.status();
-  return BuildProblem(*spec).status();
+  return BuildProblem(*spec, testing::ExampleModels()).status();
 }
 
 std::string Replace(std::string json, const std::string& from, const std::string& to) {
@@ -114,7 +113,6 @@ TEST(SpecTest, GridOverTheMemoryBudgetIsResourceExhausted) {
 }
 
 TEST(SpecTest, UnitsAreConvertedToTheModels) {
-  RegisterExampleModels();
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(R"({
     "model": "air3d",
     "axes": [
@@ -127,7 +125,7 @@ TEST(SpecTest, UnitsAreConvertedToTheModels) {
     "constraint": "MODEL"
   })");
   ASSERT_TRUE(spec.ok()) << spec.status();
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, testing::ExampleModels());
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_DOUBLE_EQ(p->grid.axis(0).lower, -6.0);
   EXPECT_NEAR(p->grid.axis(1).upper, 3.048, 1e-12);
@@ -147,6 +145,71 @@ TEST(SpecTest, UnknownParameterIsNamed) {
   const absl::Status s = BuildStatus(Replace(testing::DoubleIntegratorJson(11), "\"solver\"",
                                              "\"parameters\": {\"mass\": 3}, \"solver\""));
   EXPECT_THAT(std::string(s.message()), HasSubstr("has no parameter 'mass'"));
+}
+
+}  // namespace
+}  // namespace viab
+
+namespace viab {
+namespace {
+
+// Two models under one name would make a kernel file's model ambiguous: the second is refused,
+// naming it, and the first stays.
+TEST(ModelRegistryTest, ADuplicateNameIsRefused) {
+  ModelRegistry registry;
+  ASSERT_TRUE(RegisterExampleModels(registry).ok());
+  const absl::Status again = RegisterExampleModels(registry);
+  EXPECT_EQ(again.code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_NE(again.message().find("double_integrator"), std::string::npos) << again;
+  ModelEntry impostor{"air3d", "another game under a taken name", nullptr};
+  const absl::Status taken = registry.Register(std::move(impostor));
+  EXPECT_EQ(taken.code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_NE(registry.Find("air3d")->description, "another game under a taken name");
+  EXPECT_EQ(registry.Names().size(), 3u);
+  EXPECT_EQ(registry.Register({"", "nameless", nullptr}).code(),
+            absl::StatusCode::kInvalidArgument);
+  // A registry knows only what was registered into it.
+  ModelRegistry empty;
+  absl::StatusOr<std::unique_ptr<Dynamics>> none = empty.Create("double_integrator", {});
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace viab
+
+namespace viab {
+namespace {
+
+// The kinds travel as enums; their names exist for files and output, and read back exactly.
+TEST(KindsTest, NamesReadBackAndUnknownNamesAreRefused) {
+  for (StopReason r :
+       {StopReason::kNone, StopReason::kConverged, StopReason::kFixedPoint,
+        StopReason::kMaxIterations, StopReason::kMaxWallTime, StopReason::kHorizon,
+        StopReason::kInterrupted, StopReason::kCheckpoint}) {
+    EXPECT_EQ(*ParseStopReasonName(StopReasonName(r)), r) << StopReasonName(r);
+  }
+  for (TimeStepKind t : {TimeStepKind::kLocalCfl, TimeStepKind::kGlobalCfl, TimeStepKind::kFixed,
+                         TimeStepKind::kLocalSolve, TimeStepKind::kPreset}) {
+    EXPECT_EQ(*ParseTimeStepName(TimeStepName(t)), t);
+  }
+  for (SchemeKind s : {SchemeKind::kFast, SchemeKind::kReference}) {
+    EXPECT_EQ(*ParseSchemeName(SchemeName(s)), s);
+  }
+  for (AlgorithmKind a : {AlgorithmKind::kUpwind, AlgorithmKind::kOuter, AlgorithmKind::kInner}) {
+    EXPECT_EQ(*ParseAlgorithmName(AlgorithmName(a)), a);
+  }
+  for (Soundness s : {Soundness::kNone, Soundness::kOuter, Soundness::kInner}) {
+    EXPECT_EQ(*ParseSoundnessName(SoundnessName(s)), s);
+  }
+  for (AccelerationKind a : {AccelerationKind::kNone, AccelerationKind::kTailExtrapolation}) {
+    EXPECT_EQ(*ParseAccelerationName(AccelerationName(a)), a);
+  }
+  const absl::StatusOr<StopReason> bad = ParseStopReasonName("converged-ish");
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("stop_reason 'converged-ish'"), std::string::npos)
+      << bad.status();
+  EXPECT_NE(bad.status().message().find("fixed_point"), std::string::npos) << bad.status();
+  EXPECT_FALSE(ParseSchemeName("FAST").ok());  // the file's names are lower case
 }
 
 }  // namespace

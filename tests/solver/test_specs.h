@@ -29,11 +29,21 @@ inline std::string DoubleIntegratorJson(int nodes, double a = 1.0, double b = 0.
                          nodes, nodes, -a, a, -b, b, scheme, extra_solver);
 }
 
+// The example games, registered once for the tests of this binary.
+inline const ModelRegistry& ExampleModels() {
+  static const ModelRegistry* models = [] {
+    auto* m = new ModelRegistry;
+    const absl::Status s = RegisterExampleModels(*m);
+    EXPECT_TRUE(s.ok()) << s;
+    return m;
+  }();
+  return *models;
+}
+
 inline Problem MustBuild(const std::string& json) {
-  RegisterExampleModels();
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(json);
   EXPECT_TRUE(spec.ok()) << spec.status();
-  absl::StatusOr<Problem> p = BuildProblem(*spec);
+  absl::StatusOr<Problem> p = BuildProblem(*spec, ExampleModels());
   EXPECT_TRUE(p.ok()) << p.status();
   return *std::move(p);
 }
