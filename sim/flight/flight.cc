@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <optional>
 
 #include "absl/strings/match.h"
@@ -11,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/file.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/trim.h"
 #include "sim/control/autopilot.h"
 #include "sim/control/closed_loop.h"
@@ -115,9 +117,71 @@ absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Airc
   return *best;
 }
 
-absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kernel,
-                                 const std::function<void(double)>& progress) {
-  const auto wall_start = std::chrono::steady_clock::now();
+namespace {
+
+// One flight's parts and running state, each step of the closed loop a method named for what
+// it does. Fly() is Create, then the loop over plant steps, then Summarise.
+class Flight {
+ public:
+  static absl::StatusOr<std::unique_ptr<Flight>> Create(const FlightConfig& config,
+                                                        KernelOracle& kernel);
+
+  int64_t steps() const { return steps_; }
+  double time() const { return plant_->time(); }
+  // The sensors at this plant step and what the EKF and the wind states make of them.
+  absl::Status SenseAndEstimate();
+  // The NDI's measurement and the reduced state the kernel is asked about, when either is due.
+  void Measure(bool viability_due, bool ndi_due);
+  // Eq. (12) (and the filter) at the estimate: the commands, and eq. (13)'s worst wind.
+  absl::Status Decide(int64_t k);
+  // The NDI turns the commands into surface and thrust commands.
+  void CommandSurfaces();
+  // The wind of this step: none, eq. (13)'s, or the next Dryden sample.
+  void StepWind();
+  // A trajectory sample and the summary's running figures.
+  absl::Status Record(int64_t k);
+  void StepPlant();
+  // The rms figures, rates and wall time, once the loop is done.
+  FlightResult Summarise(std::chrono::steady_clock::time_point wall_start);
+
+  int viability_every = 1, ndi_every = 1, record_every = 1;
+
+ private:
+  Flight(const FlightConfig& config, KernelOracle& kernel) : config_(config), kernel_(kernel) {}
+  absl::Status Build();
+
+  const FlightConfig config_;
+  KernelOracle& kernel_;
+  const aircraft::Aircraft aircraft_;
+  FlightResult result_;
+  std::optional<ViabilityController> viability_;
+  std::optional<AircraftPlant> plant_;
+  std::optional<NdiController> ndi_;
+  std::optional<SensorSuite> sensors_;
+  std::optional<Ekf> ekf_;
+  std::optional<DrydenTurbulence> dryden_;
+  std::optional<WindEstimator> wind_estimator_;
+  std::optional<Autopilot> autopilot_;
+  SensorConfig sensor_config_;
+  bool estimate_wind_ = false;
+  double filter_gain_ = 1.0;
+  int64_t steps_ = 0;
+
+  NdiMeasurement measurement_;
+  SurfaceCommands held_;
+  ViabilityDecision decision_;
+  aircraft::ReducedState estimate_;
+  Vec3 wind_ = Vec3::Zero();
+  Vec3 airspeed_b_ = Vec3::Zero();
+  Vec3 specific_force_b_ = Vec3::Zero();
+  Vec3 wind_estimate_b_ = Vec3::Zero();
+  double vane_beta_ = 0.0;
+  int64_t switches_ = 0, overrides_ = 0, error_samples_ = 0;
+  double alpha_sq_ = 0, mu_sq_ = 0, wind_sq_ = 0;
+};
+
+absl::StatusOr<std::unique_ptr<Flight>> Flight::Create(const FlightConfig& config,
+                                                       KernelOracle& kernel) {
   if (!(config.duration > 0) || !std::isfinite(config.duration)) {
     return absl::InvalidArgumentError(
         absl::StrCat("duration: must be > 0 s, got ", config.duration));
@@ -126,50 +190,55 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
     return absl::InvalidArgumentError(
         absl::StrCat("plant_dt: must be in (0, 0.01] s, got ", config.plant_dt));
   }
-  absl::StatusOr<ViabilityController> viability = ViabilityController::Create(
-      config.viability, std::shared_ptr<KernelOracle>(&kernel, [](KernelOracle*) {}));
-  if (!viability.ok()) return viability.status();
+  std::unique_ptr<Flight> f(new Flight(config, kernel));
+  RETURN_IF_ERROR(f->Build());
+  return f;
+}
 
-  const aircraft::Aircraft aircraft;
-  FlightResult result;
-  result.config = config;
-  result.kernel = kernel.Describe();
+// The controller, the start (the kernel's best trim unless given), plant, NDI, rates, sensors,
+// EKF, turbulence, wind states and autopilot, in the order each needs the last.
+absl::Status Flight::Build() {
+  const FlightConfig& config = config_;
+  ASSIGN_OR_RETURN(
+      ViabilityController viability,
+      ViabilityController::Create(config.viability,
+                                  std::shared_ptr<KernelOracle>(&kernel_, [](KernelOracle*) {})));
+  viability_ = std::move(viability);
+  result_.config = config;
+  result_.kernel = kernel_.Describe();
   double h0 = config.initial_h, v0 = config.initial_v_k;
   if (std::isnan(h0) || std::isnan(v0)) {
-    absl::StatusOr<BestTrim> best = FindBestTrim(kernel, aircraft);
-    if (!best.ok()) return best.status();
-    if (std::isnan(h0)) h0 = best->h;
-    if (std::isnan(v0)) v0 = best->v_k;
+    ASSIGN_OR_RETURN(BestTrim best, FindBestTrim(kernel_, aircraft_));
+    if (std::isnan(h0)) h0 = best.h;
+    if (std::isnan(v0)) v0 = best.v_k;
   }
   PlantOptions plant_options;
   plant_options.dt = config.plant_dt;
-  absl::StatusOr<AircraftPlant> plant =
-      AircraftPlant::CreateTrimmed(aircraft, h0, v0, 0.0, plant_options);
-  if (!plant.ok()) return plant.status();
-  absl::StatusOr<NdiController> ndi = NdiController::Create(aircraft, config.ndi);
-  if (!ndi.ok()) return ndi.status();
+  ASSIGN_OR_RETURN(AircraftPlant plant,
+                   AircraftPlant::CreateTrimmed(aircraft_, h0, v0, 0.0, plant_options));
+  plant_ = std::move(plant);
+  ASSIGN_OR_RETURN(NdiController ndi, NdiController::Create(aircraft_, config.ndi));
+  ndi_ = std::move(ndi);
 
   absl::Status timing;
-  const int ndi_every = StepsPer(ndi->period(), config.plant_dt, "NDI period", &timing);
-  const int viability_every =
+  ndi_every = StepsPer(ndi_->period(), config.plant_dt, "NDI period", &timing);
+  viability_every =
       StepsPer(config.viability.period, config.plant_dt, "viability period (delta_c)", &timing);
-  const int record_every =
-      StepsPer(config.record_period, config.plant_dt, "record_period", &timing);
-  if (!timing.ok()) return timing;
+  record_every = StepsPer(config.record_period, config.plant_dt, "record_period", &timing);
+  RETURN_IF_ERROR(timing);
 
-  SensorConfig sensor_config = config.sensors;
-  sensor_config.seed = config.seed;
-  absl::StatusOr<SensorSuite> sensors = SensorSuite::Create(sensor_config);
-  if (!sensors.ok()) return sensors.status();
-  const TruthSample truth0 = Truth(*plant);
+  sensor_config_ = config.sensors;
+  sensor_config_.seed = config.seed;
+  ASSIGN_OR_RETURN(SensorSuite sensors, SensorSuite::Create(sensor_config_));
+  sensors_ = std::move(sensors);
+  const TruthSample truth0 = Truth(*plant_);
   EkfInitialState init;
   init.position_o = truth0.position_o;
   init.velocity_o = truth0.velocity_o;
   init.q_ob = truth0.q_ob;
-  absl::StatusOr<Ekf> ekf = Ekf::Create(EkfConfigForSensors(sensor_config), init, {});
-  if (!ekf.ok()) return ekf.status();
+  ASSIGN_OR_RETURN(Ekf ekf, Ekf::Create(EkfConfigForSensors(sensor_config_), init, {}));
+  ekf_ = std::move(ekf);
 
-  std::optional<DrydenTurbulence> dryden;
   if (config.wind.kind == WindCase::kDryden) {
     DrydenConfig dc;
     dc.airspeed = v0;
@@ -177,16 +246,15 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
     dc.sigma = config.wind.amplitude / 3.0;
     dc.dt = config.plant_dt;
     dc.seed = config.seed ^ 0x9e3779b97f4a7c15ULL;  // independent of the sensor noise
-    absl::StatusOr<DrydenTurbulence> d = DrydenTurbulence::Create(dc);
-    if (!d.ok()) return d.status();
-    dryden = *std::move(d);
+    ASSIGN_OR_RETURN(DrydenTurbulence d, DrydenTurbulence::Create(dc));
+    dryden_ = std::move(d);
   }
 
-  const bool estimate_wind = config.wind_estimation && !config.perfect_measurements;
-  absl::StatusOr<WindEstimator> wind_estimator =
-      WindEstimator::Create(WindEstimatorConfigForSensors(sensor_config));
-  if (!wind_estimator.ok()) return wind_estimator.status();
-  const aircraft::TrimPoint trim = aircraft::TrimLongitudinal(aircraft, h0, v0, 0.0);
+  estimate_wind_ = config.wind_estimation && !config.perfect_measurements;
+  ASSIGN_OR_RETURN(WindEstimator wind_estimator,
+                   WindEstimator::Create(WindEstimatorConfigForSensors(sensor_config_)));
+  wind_estimator_ = std::move(wind_estimator);
+  const aircraft::TrimPoint trim = aircraft::TrimLongitudinal(aircraft_, h0, v0, 0.0);
   AutopilotConfig autopilot_config;
   autopilot_config.h_ref = h0;
   autopilot_config.v_ref = v0;
@@ -199,177 +267,197 @@ absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kerne
   autopilot_config.max_mu = std::min(-vc.mu_lower, vc.mu_upper) * kDeg;
   autopilot_config.delta_t_min = vc.delta_t_lower / 100.0;
   autopilot_config.delta_t_max = vc.delta_t_upper / 100.0;
-  Autopilot autopilot(autopilot_config);
-  const double filter_gain =
-      config.specific_force_filter > 0
-          ? -std::expm1(-1.0 / (sensor_config.imu_rate * config.specific_force_filter))
-          : 1.0;
+  autopilot_.emplace(autopilot_config);
+  filter_gain_ = config.specific_force_filter > 0
+                     ? -std::expm1(-1.0 / (sensor_config_.imu_rate * config.specific_force_filter))
+                     : 1.0;
 
-  NdiMeasurement measurement = PerfectMeasurement(*plant);
-  ndi->Reset(measurement, plant->surfaces());
-  SurfaceCommands held = plant->initial_command();
-  ViabilityDecision decision;
-  aircraft::ReducedState estimate = plant->ReducedView();
-  Vec3 wind = Vec3::Zero();
-  Vec3 airspeed_b = plant->airspeed_b();
-  Vec3 specific_force_b = plant->specific_force_b();
-  Vec3 wind_estimate_b = Vec3::Zero();
-  double vane_beta = 0.0;
-  int64_t switches = 0, overrides = 0, error_samples = 0;
-  double alpha_sq = 0, mu_sq = 0, wind_sq = 0;
+  measurement_ = PerfectMeasurement(*plant_);
+  ndi_->Reset(measurement_, plant_->surfaces());
+  held_ = plant_->initial_command();
+  estimate_ = plant_->ReducedView();
+  airspeed_b_ = plant_->airspeed_b();
+  specific_force_b_ = plant_->specific_force_b();
 
-  const int64_t steps = std::llround(config.duration / config.plant_dt);
-  FlightSummary& sum = result.summary;
+  steps_ = std::llround(config.duration / config.plant_dt);
+  FlightSummary& sum = result_.summary;
   sum.initial_h = h0;
   sum.initial_v_k = v0;
   sum.max_value = -std::numeric_limits<double>::infinity();
-  result.samples.reserve(static_cast<size_t>(steps / record_every + 2));
+  result_.samples.reserve(static_cast<size_t>(steps_ / record_every + 2));
+  return absl::OkStatus();
+}
+
+absl::Status Flight::SenseAndEstimate() {
+  if (config_.perfect_measurements) return absl::OkStatus();
+  const SensorOutput& out = sensors_->Sample(Truth(*plant_));
+  if (out.imu_new) {
+    RETURN_IF_ERROR(ekf_->Predict(out.imu));
+    // Eq. (40) differentiates nothing, but a gust's force kicks pass straight into the
+    // path rates it computes: a low-pass keeps them to the band the loops can follow.
+    specific_force_b_ +=
+        filter_gain_ * (out.imu.accel - ekf_->Estimate().accel_bias - specific_force_b_);
+  }
+  if (out.gps_new) RETURN_IF_ERROR(ekf_->UpdateGps(out.gps).status());
+  if (out.baro_new) RETURN_IF_ERROR(ekf_->UpdateBaro(out.baro).status());
+  if (out.air_data_new) {
+    airspeed_b_ = AirspeedFromAirData(out.air_data);
+    vane_beta_ = out.air_data.beta;
+    if (estimate_wind_) RETURN_IF_ERROR(wind_estimator_->Update(out.air_data, ekf_->Estimate()));
+  }
+  return absl::OkStatus();
+}
+
+void Flight::Measure(bool viability_due, bool ndi_due) {
+  if (!viability_due && !ndi_due) return;
+  if (config_.perfect_measurements) {
+    measurement_ = PerfectMeasurement(*plant_);
+  } else {
+    const NavigationEstimate nav = ekf_->Estimate();
+    // delta_T: the engine control's own report, not estimated.
+    measurement_.x = aircraft::ReducedStateOf(nav.altitude, nav.velocity_o,
+                                              nav.q_ob.toRotationMatrix(), plant_->delta_t());
+    if (config_.sideslip_from_vane) measurement_.x.beta_k = vane_beta_;
+    measurement_.omega_b = nav.omega_b;
+    measurement_.airspeed_b = airspeed_b_;
+    measurement_.specific_force_b = specific_force_b_;
+    measurement_.alpha_dot = 0.0;  // the alpha_dot terms are small; not estimated
+  }
+  estimate_ = measurement_.x;
+}
+
+absl::Status Flight::Decide(int64_t k) {
+  aircraft::ReducedState query = estimate_;
+  if (config_.attitude_from_reference_model) {
+    query.alpha_k = ndi_->signals().attitude_rm[0];
+    query.mu_k = ndi_->signals().attitude_rm[2];
+  }
+  DecisionInputs inputs;
+  if (estimate_wind_ && wind_estimator_->initialised()) {
+    wind_estimate_b_ = ekf_->Estimate().q_ob.conjugate() * wind_estimator_->wind_o();
+    inputs.wind_estimate_b = wind_estimate_b_;
+  }
+  const AutopilotCommand nominal = autopilot_->Update(estimate_, config_.viability.period);
+  if (config_.viability.mode == ControllerMode::kSafetyFilter) {
+    inputs.nominal = ControlCommand{nominal.alpha_k_c, nominal.mu_k_c, nominal.delta_t_c};
+  }
+  const ViabilityDecision previous = decision_;
+  absl::StatusOr<ViabilityDecision> d = viability_->Decide(query, inputs);
+  if (!d.ok()) {
+    return absl::Status(
+        d.status().code(),
+        absl::StrFormat("t = %.2f s: feedback: %s", k * config_.plant_dt, d.status().message()));
+  }
+  decision_ = *d;
+  FlightSummary& sum = result_.summary;
+  if (sum.feedback_queries > 0 &&
+      (std::abs(decision_.alpha_k_c - previous.alpha_k_c) > 0.5 * kDeg ||
+       std::abs(decision_.mu_k_c - previous.mu_k_c) > 0.5 * kDeg ||
+       std::abs(decision_.delta_t_c - previous.delta_t_c) > 0.01)) {
+    ++switches_;
+  }
+  if (decision_.overriding) ++overrides_;
+  ++sum.feedback_queries;
+  return absl::OkStatus();
+}
+
+void Flight::CommandSurfaces() {
+  const NdiCommand command{decision_.alpha_k_c, decision_.beta_k_c, decision_.mu_k_c,
+                           decision_.delta_t_c};
+  const NdiOutput out = ndi_->Update(measurement_, command, plant_->surfaces());
+  held_ = {out.surfaces.aileron, out.surfaces.elevator, out.surfaces.rudder, out.delta_t};
+}
+
+void Flight::StepWind() {
+  switch (config_.wind.kind) {
+    case WindCase::kNone:
+      break;
+    case WindCase::kOptimal:
+      wind_ = decision_.worst_wind_b;
+      break;
+    case WindCase::kDryden:
+      wind_ = dryden_->Step();
+      break;
+  }
+}
+
+absl::Status Flight::Record(int64_t k) {
+  FlightSummary& sum = result_.summary;
+  FlightSample s;
+  s.time = k * config_.plant_dt;
+  s.truth = plant_->ReducedView();
+  s.estimate = estimate_;
+  s.decision = decision_;
+  s.wind_b = wind_;
+  s.wind_estimate_b = wind_estimate_b_;
+  s.surfaces = plant_->surfaces();
+  ASSIGN_OR_RETURN(s.value, kernel_.Value(KernelCoordinates(s.truth)));
+  if (k == 0) sum.initial_value = s.value;
+  if (s.value > sum.max_value) {
+    sum.max_value = s.value;
+    sum.time_of_max_value = s.time;
+  }
+  if (s.value > 0) {
+    sum.left_kernel = true;
+    sum.time_outside += config_.record_period;
+  }
+  sum.max_alpha_error =
+      std::max(sum.max_alpha_error, std::abs(estimate_.alpha_k - s.truth.alpha_k));
+  sum.max_mu_error = std::max(sum.max_mu_error, std::abs(estimate_.mu_k - s.truth.mu_k));
+  sum.max_h_error = std::max(sum.max_h_error, std::abs(estimate_.h - s.truth.h));
+  sum.max_v_error = std::max(sum.max_v_error, std::abs(estimate_.v_k - s.truth.v_k));
+  alpha_sq_ += std::pow(estimate_.alpha_k - s.truth.alpha_k, 2);
+  mu_sq_ += std::pow(estimate_.mu_k - s.truth.mu_k, 2);
+  wind_sq_ += (wind_estimate_b_ - wind_).squaredNorm();
+  ++error_samples_;
+  result_.samples.push_back(s);
+  return absl::OkStatus();
+}
+
+void Flight::StepPlant() {
+  plant_->Step(held_, wind_);
+  ++result_.summary.plant_steps;
+}
+
+FlightResult Flight::Summarise(std::chrono::steady_clock::time_point wall_start) {
+  FlightSummary& sum = result_.summary;
+  if (error_samples_ > 0) {
+    sum.rms_alpha_error = std::sqrt(alpha_sq_ / error_samples_);
+    sum.rms_mu_error = std::sqrt(mu_sq_ / error_samples_);
+    sum.rms_wind_error = std::sqrt(wind_sq_ / error_samples_);
+  }
+  sum.switches_per_second = switches_ / config_.duration;
+  sum.override_fraction =
+      sum.feedback_queries > 0 ? static_cast<double>(overrides_) / sum.feedback_queries : 0.0;
+  sum.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return std::move(result_);
+}
+
+}  // namespace
+
+absl::StatusOr<FlightResult> Fly(const FlightConfig& config, KernelOracle& kernel,
+                                 const std::function<void(double)>& progress) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  ASSIGN_OR_RETURN(std::unique_ptr<Flight> flight, Flight::Create(config, kernel));
   int next_progress = 1;
-  for (int64_t k = 0; k <= steps; ++k) {
-    if (!config.perfect_measurements) {
-      const SensorOutput& out = sensors->Sample(Truth(*plant));
-      if (out.imu_new) {
-        absl::Status s = ekf->Predict(out.imu);
-        if (!s.ok()) return s;
-        // Eq. (40) differentiates nothing, but a gust's force kicks pass straight into the
-        // path rates it computes: a low-pass keeps them to the band the loops can follow.
-        specific_force_b +=
-            filter_gain * (out.imu.accel - ekf->Estimate().accel_bias - specific_force_b);
-      }
-      if (out.gps_new) {
-        absl::StatusOr<EkfUpdateResult> r = ekf->UpdateGps(out.gps);
-        if (!r.ok()) return r.status();
-      }
-      if (out.baro_new) {
-        absl::StatusOr<EkfUpdateResult> r = ekf->UpdateBaro(out.baro);
-        if (!r.ok()) return r.status();
-      }
-      if (out.air_data_new) {
-        airspeed_b = AirspeedFromAirData(out.air_data);
-        vane_beta = out.air_data.beta;
-        if (estimate_wind) {
-          absl::Status s = wind_estimator->Update(out.air_data, ekf->Estimate());
-          if (!s.ok()) return s;
-        }
-      }
-    }
-    const bool viability_due = k % viability_every == 0;
-    const bool ndi_due = k % ndi_every == 0;
-    if (viability_due || ndi_due) {
-      if (config.perfect_measurements) {
-        measurement = PerfectMeasurement(*plant);
-      } else {
-        const NavigationEstimate nav = ekf->Estimate();
-        // delta_T: the engine control's own report, not estimated.
-        measurement.x = aircraft::ReducedStateOf(nav.altitude, nav.velocity_o,
-                                                 nav.q_ob.toRotationMatrix(), plant->delta_t());
-        if (config.sideslip_from_vane) measurement.x.beta_k = vane_beta;
-        measurement.omega_b = nav.omega_b;
-        measurement.airspeed_b = airspeed_b;
-        measurement.specific_force_b = specific_force_b;
-        measurement.alpha_dot = 0.0;  // the alpha_dot terms are small; not estimated
-      }
-      estimate = measurement.x;
-    }
-    if (viability_due) {
-      aircraft::ReducedState query = estimate;
-      if (config.attitude_from_reference_model) {
-        query.alpha_k = ndi->signals().attitude_rm[0];
-        query.mu_k = ndi->signals().attitude_rm[2];
-      }
-      DecisionInputs inputs;
-      if (estimate_wind && wind_estimator->initialised()) {
-        wind_estimate_b = ekf->Estimate().q_ob.conjugate() * wind_estimator->wind_o();
-        inputs.wind_estimate_b = wind_estimate_b;
-      }
-      const AutopilotCommand nominal = autopilot.Update(estimate, config.viability.period);
-      if (config.viability.mode == ControllerMode::kSafetyFilter) {
-        inputs.nominal = ControlCommand{nominal.alpha_k_c, nominal.mu_k_c, nominal.delta_t_c};
-      }
-      const ViabilityDecision previous = decision;
-      absl::StatusOr<ViabilityDecision> d = viability->Decide(query, inputs);
-      if (!d.ok()) {
-        return absl::Status(
-            d.status().code(),
-            absl::StrFormat("t = %.2f s: feedback: %s", k * config.plant_dt, d.status().message()));
-      }
-      decision = *d;
-      if (sum.feedback_queries > 0 &&
-          (std::abs(decision.alpha_k_c - previous.alpha_k_c) > 0.5 * kDeg ||
-           std::abs(decision.mu_k_c - previous.mu_k_c) > 0.5 * kDeg ||
-           std::abs(decision.delta_t_c - previous.delta_t_c) > 0.01)) {
-        ++switches;
-      }
-      if (decision.overriding) ++overrides;
-      ++sum.feedback_queries;
-    }
-    if (ndi_due) {
-      const NdiCommand command{decision.alpha_k_c, decision.beta_k_c, decision.mu_k_c,
-                               decision.delta_t_c};
-      const NdiOutput out = ndi->Update(measurement, command, plant->surfaces());
-      held = {out.surfaces.aileron, out.surfaces.elevator, out.surfaces.rudder, out.delta_t};
-    }
-    switch (config.wind.kind) {
-      case WindCase::kNone:
-        break;
-      case WindCase::kOptimal:
-        wind = decision.worst_wind_b;
-        break;
-      case WindCase::kDryden:
-        wind = dryden->Step();
-        break;
-    }
-    if (k % record_every == 0) {
-      FlightSample s;
-      s.time = k * config.plant_dt;
-      s.truth = plant->ReducedView();
-      s.estimate = estimate;
-      s.decision = decision;
-      s.wind_b = wind;
-      s.wind_estimate_b = wind_estimate_b;
-      s.surfaces = plant->surfaces();
-      absl::StatusOr<double> v = kernel.Value(KernelCoordinates(s.truth));
-      if (!v.ok()) return v.status();
-      s.value = *v;
-      if (k == 0) sum.initial_value = s.value;
-      if (s.value > sum.max_value) {
-        sum.max_value = s.value;
-        sum.time_of_max_value = s.time;
-      }
-      if (s.value > 0) {
-        sum.left_kernel = true;
-        sum.time_outside += config.record_period;
-      }
-      sum.max_alpha_error =
-          std::max(sum.max_alpha_error, std::abs(estimate.alpha_k - s.truth.alpha_k));
-      sum.max_mu_error = std::max(sum.max_mu_error, std::abs(estimate.mu_k - s.truth.mu_k));
-      sum.max_h_error = std::max(sum.max_h_error, std::abs(estimate.h - s.truth.h));
-      sum.max_v_error = std::max(sum.max_v_error, std::abs(estimate.v_k - s.truth.v_k));
-      alpha_sq += std::pow(estimate.alpha_k - s.truth.alpha_k, 2);
-      mu_sq += std::pow(estimate.mu_k - s.truth.mu_k, 2);
-      wind_sq += (wind_estimate_b - wind).squaredNorm();
-      ++error_samples;
-      result.samples.push_back(s);
-    }
-    if (k == steps) break;
-    plant->Step(held, wind);
-    ++sum.plant_steps;
-    if (progress && plant->time() >= next_progress) {
-      progress(plant->time());
+  for (int64_t k = 0; k <= flight->steps(); ++k) {
+    RETURN_IF_ERROR(flight->SenseAndEstimate());
+    const bool viability_due = k % flight->viability_every == 0;
+    const bool ndi_due = k % flight->ndi_every == 0;
+    flight->Measure(viability_due, ndi_due);
+    if (viability_due) RETURN_IF_ERROR(flight->Decide(k));
+    if (ndi_due) flight->CommandSurfaces();
+    flight->StepWind();
+    if (k % flight->record_every == 0) RETURN_IF_ERROR(flight->Record(k));
+    if (k == flight->steps()) break;
+    flight->StepPlant();
+    if (progress && flight->time() >= next_progress) {
+      progress(flight->time());
       ++next_progress;
     }
   }
-  if (error_samples > 0) {
-    sum.rms_alpha_error = std::sqrt(alpha_sq / error_samples);
-    sum.rms_mu_error = std::sqrt(mu_sq / error_samples);
-    sum.rms_wind_error = std::sqrt(wind_sq / error_samples);
-  }
-  sum.switches_per_second = switches / config.duration;
-  sum.override_fraction =
-      sum.feedback_queries > 0 ? static_cast<double>(overrides) / sum.feedback_queries : 0.0;
-  sum.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return result;
+  return flight->Summarise(wall_start);
 }
 
 absl::Status WriteTrajectoryCsv(const FlightResult& result, const std::string& path) {
