@@ -23,6 +23,10 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
+# Each library's own include root (viab_target_includes): a target sees the headers of what it
+# links and no others, so the layers of DEVELOPERS.md are the build's.
+include(${PROJECT_SOURCE_DIR}/cmake/ViabIncludes.cmake)
+
 # Warnings for our own targets only.
 add_library(viab_warnings INTERFACE)
 target_compile_options(viab_warnings INTERFACE -Wall -Wextra)
@@ -50,6 +54,13 @@ add_subdirectory(base)
 add_subdirectory(proto)
 add_subdirectory(solver)
 add_subdirectory(sim)
+
+# The models a program registers into its ModelRegistry (RegisterExampleModels,
+# RegisterAircraftModels): the example games of solver/models and the reduced aircraft. The
+# binaries that solve or serve (viabd, viabsolve, viabsim) link it; the libraries under them do
+# not, so viab_server and viab_solver know no aircraft. A new model library joins here.
+add_library(viab_models INTERFACE)
+target_link_libraries(viab_models INTERFACE viab_solver viab_reduced_model)
 
 add_subdirectory(plot)
 add_subdirectory(apps/viabsolve)

@@ -2,7 +2,7 @@
 # writes, the status macros, AXIS=VALUE parsing). Depends on Abseil and the standard library
 # only, so any target may link it without pulling in anything else.
 add_library(viab_base file.cc axis_value.cc)
-target_include_directories(viab_base PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_base base)
 target_link_libraries(viab_base
   PUBLIC absl::status absl::statusor absl::strings
   PRIVATE viab_warnings)

@@ -3,7 +3,7 @@
 find_package(gRPC CONFIG REQUIRED)
 
 add_library(viab_client viab_client.cc)
-target_include_directories(viab_client PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_client client)
 target_link_libraries(viab_client
   PUBLIC viab_proto viab_grpc_proto absl::status absl::statusor
   PRIVATE viab_base gRPC::grpc++ absl::strings viab_warnings)

@@ -11,12 +11,14 @@ add_library(viab_server
   server.cc
   log.cc
   metrics.cc)
-target_include_directories(viab_server PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_server server)
 target_link_libraries(viab_server
   PUBLIC viab_solver viab_grpc_proto gRPC::grpc++ absl::status absl::statusor
   PRIVATE viab_base gRPC::grpc++_reflection SQLite::SQLite3 absl::strings viab_warnings
           viab_optimise)
 
 add_executable(viabd main.cc)
-target_link_libraries(viabd PRIVATE viab_server viab_reduced_model viab_base CLI11::CLI11
-                                    absl::strings viab_warnings)
+# The models reach viabd through viab_models, linked by the binary: the server library
+# serves whatever registry main() hands it.
+target_link_libraries(viabd PRIVATE viab_server viab_models viab_base CLI11::CLI11 absl::strings
+                                    viab_warnings)

@@ -7,8 +7,10 @@ find_package(Eigen3 CONFIG REQUIRED)
 # Eigen types cross these libraries' interfaces, and they are built with -march=native
 # (viab_optimise) while their users may not be: fix Eigen's alignment so the object layout is
 # the same in every translation unit (otherwise AVX-512 builds use 64-byte alignment and a
-# user without it crashes on the first Eigen member).
+# user without it crashes on the first Eigen member). Its header is sim/aircraft/eigen.h (Eigen
+# included in one place), which a target sees by linking viab_eigen, without the aircraft.
 add_library(viab_eigen INTERFACE)
+viab_target_includes(viab_eigen sim/aircraft/eigen.h)
 target_link_libraries(viab_eigen INTERFACE Eigen3::Eigen)
 target_compile_definitions(viab_eigen INTERFACE EIGEN_MAX_ALIGN_BYTES=16)
 
@@ -22,7 +24,7 @@ add_library(viab_aircraft STATIC
   aircraft/linear_model.cc
   aircraft/trim.cc
   aircraft/gain_schedule.cc)
-target_include_directories(viab_aircraft PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_aircraft sim/aircraft)
 target_link_libraries(viab_aircraft
   PUBLIC viab_eigen absl::status absl::statusor
   PRIVATE viab_base absl::strings absl::str_format viab_warnings viab_optimise)
@@ -30,6 +32,7 @@ target_link_libraries(viab_aircraft
 # The paper's reduced 7-state model (eqs. 14-32), registered into the solver as
 # "reduced_aircraft".
 add_library(viab_reduced_model STATIC reduced/reduced_model.cc)
+viab_target_includes(viab_reduced_model sim/reduced)
 target_link_libraries(viab_reduced_model
   PUBLIC viab_aircraft viab_solver
   PRIVATE absl::strings viab_warnings viab_optimise)
@@ -38,11 +41,11 @@ add_executable(viab_plot_gains tools/plot_gains.cc)
 target_link_libraries(viab_plot_gains PRIVATE viab_aircraft viab_plot absl::str_format viab_warnings)
 
 # Self-contained building blocks for the 6-DOF simulator: Dryden turbulence and control-surface
-# actuators. Header-only use of sim/aircraft/eigen.h; no link dependency on viab_aircraft.
+# actuators. They use Eigen only (sim/aircraft/eigen.h, viab_eigen's), none of the aircraft.
 add_library(viab_sim_blocks STATIC
   wind/dryden.cc
   actuators/actuator.cc)
-target_include_directories(viab_sim_blocks PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_sim_blocks sim/wind sim/actuators)
 target_link_libraries(viab_sim_blocks
   PUBLIC viab_eigen absl::status absl::statusor
   PRIVATE viab_warnings viab_optimise)

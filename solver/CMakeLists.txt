@@ -23,7 +23,7 @@ add_library(viab_solver
   models/double_integrator.cc
   models/air3d.cc
   models/linear_chain.cc)
-target_include_directories(viab_solver PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_solver solver)  # with solver/models; solver/mpi is viab_solver_mpi's
 target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span
   PRIVATE viab_base OpenMP::OpenMP_CXX HDF5::HDF5 ZLIB::ZLIB viab_warnings viab_optimise)

@@ -2,7 +2,7 @@
 # library only for the frames (air-data angles); knows nothing of the plant, which hands over a
 # TruthSample (truth_sample.h).
 add_library(viab_sensors STATIC sensors.cc)
-target_include_directories(viab_sensors PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_sensors sim/sensors)
 target_link_libraries(viab_sensors
   PUBLIC viab_eigen viab_aircraft absl::status absl::statusor
   PRIVATE absl::strings viab_warnings viab_optimise)

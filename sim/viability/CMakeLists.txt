@@ -3,7 +3,7 @@
 add_library(viab_viability STATIC
   kernel_oracle.cc
   viability_controller.cc)
-target_include_directories(viab_viability PUBLIC ${PROJECT_SOURCE_DIR})
+viab_target_includes(viab_viability sim/viability)
 target_link_libraries(viab_viability
   PUBLIC viab_solver viab_aircraft
   PRIVATE absl::strings viab_warnings viab_optimise)

@@ -12,5 +12,6 @@ if(NOT MPI_CXX_FOUND)
   return()
 endif()
 add_library(viab_solver_mpi mpi_solve.cc)
+viab_target_includes(viab_solver_mpi solver/mpi)
 target_link_libraries(viab_solver_mpi PUBLIC viab_solver PRIVATE MPI::MPI_CXX viab_warnings
                                                                 viab_optimise)

@@ -15,7 +15,9 @@ viab_sim_test(modes_test)
 viab_sim_test(gain_schedule_test)
 
 add_executable(reduced_model_test reduced_model_test.cc)
-target_link_libraries(reduced_model_test PRIVATE viab_reduced_model GTest::gtest_main viab_warnings)
+# tests/sim/aircraft_test_kernel.h (a solved aircraft kernel) includes sim/viability's oracle.
+target_link_libraries(reduced_model_test PRIVATE viab_reduced_model viab_viability GTest::gtest_main
+                                                 viab_warnings)
 target_compile_definitions(reduced_model_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(reduced_model_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 
@@ -47,7 +49,6 @@ gtest_discover_tests(ndi_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 add_executable(viability_controller_test viability_controller_test.cc)
 target_link_libraries(viability_controller_test PRIVATE viab_viability viab_reduced_model
   GTest::gtest_main viab_warnings)
-target_include_directories(viability_controller_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(viability_controller_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(viability_controller_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 
@@ -55,6 +56,5 @@ gtest_discover_tests(viability_controller_test DISCOVERY_TIMEOUT 60 PROPERTIES L
 add_executable(flight_test flight_test.cc)
 target_link_libraries(flight_test PRIVATE viab_flight viab_reduced_model GTest::gtest_main
                                           viab_warnings)
-target_include_directories(flight_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(flight_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(flight_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
