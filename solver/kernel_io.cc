@@ -423,8 +423,8 @@ absl::StatusOr<std::vector<std::string>> ReadStrings(hid_t loc, const char* name
   return out;
 }
 
-absl::StatusOr<Kernel> ReadFile(hid_t f) {
-  Kernel k;
+// The file's identity: format and version, name, model, whether complete, the spec.
+absl::Status ReadHeader(hid_t f, Kernel& k) {
   ASSIGN_OR_RETURN(auto format, ReadStringAttr(f, "format"));
   if (format != kKernelFormat) {
     return absl::DataLossError(absl::StrCat("not a Viab kernel (format '", format, "')"));
@@ -444,6 +444,11 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   k.complete = complete != 0;
   k.spec_json = spec_json;
 
+  return absl::OkStatus();
+}
+
+// The grid: every axis' name, unit, bounds, nodes and boundary, checked for consistency.
+absl::Status ReadGrid(hid_t f, Kernel& k) {
   Handle axes(H5Gopen2(f, "axes", H5P_DEFAULT), H5Gclose);
   if (!axes.ok()) return absl::DataLossError("missing group 'axes'");
   ASSIGN_OR_RETURN(auto names, ReadStrings(axes.get(), "names"));
@@ -484,12 +489,20 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   if (total > static_cast<double>(int64_t{1} << 36)) return absl::DataLossError("axes: too large");
   k.grid = Grid(std::move(grid_axes));
 
+  return absl::OkStatus();
+}
+
+// The values, in the grid's shape, checked against their CRC.
+absl::Status ReadValues(hid_t f, Kernel& k) {
   {
     Handle ds(H5Dopen2(f, "value", H5P_DEFAULT), H5Dclose);
     if (!ds.ok()) return absl::DataLossError("missing dataset 'value'");
     ASSIGN_OR_RETURN(auto dims, Dims(ds.get()));
+    const size_t n = static_cast<size_t>(k.grid.dims());
     bool shape_ok = dims.size() == n;
-    for (size_t i = 0; shape_ok && i < n; ++i) shape_ok = dims[i] == static_cast<hsize_t>(nodes[i]);
+    for (size_t i = 0; shape_ok && i < n; ++i) {
+      shape_ok = dims[i] == static_cast<hsize_t>(k.grid.axis(static_cast<int>(i)).nodes);
+    }
     if (!shape_ok) return absl::DataLossError("value: shape does not match the axes");
     ASSIGN_OR_RETURN(auto crc, ReadScalarAttr<uint32_t>(ds.get(), "crc32", H5T_NATIVE_UINT32));
     if (absl::Status s =
@@ -506,6 +519,11 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
     }
   }
 
+  return absl::OkStatus();
+}
+
+// The model's parameters and the spec's candidate sets.
+absl::Status ReadModel(hid_t f, Kernel& k) {
   Handle model_group(H5Gopen2(f, "model", H5P_DEFAULT), H5Gclose);
   if (!model_group.ok()) return absl::DataLossError("missing group 'model'");
   ASSIGN_OR_RETURN(auto pnames, ReadStrings(model_group.get(), "parameter_names"));
@@ -537,6 +555,11 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
     *set = CandidateSet(std::move(values));
   }
 
+  return absl::OkStatus();
+}
+
+// The solver's statistics; older files lack some, which keep their defaults.
+absl::Status ReadStats(hid_t f, Kernel& k) {
   Handle st(H5Gopen2(f, "stats", H5P_DEFAULT), H5Gclose);
   if (!st.ok()) return absl::DataLossError("missing group 'stats'");
   SolveStats& s = k.stats;
@@ -565,8 +588,8 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   absl::StatusOr<AlgorithmKind> algorithm_kind = ParseAlgorithmName(algorithm);
   absl::StatusOr<Soundness> soundness_kind = ParseSoundnessName(soundness);
   for (const absl::Status* status :
-       {&scheme_kind.status(), &time_step_kind.status(), &stop.status(),
-        &algorithm_kind.status(), &soundness_kind.status()}) {
+       {&scheme_kind.status(), &time_step_kind.status(), &stop.status(), &algorithm_kind.status(),
+        &soundness_kind.status()}) {
     if (!status->ok()) return data_loss(*status);
   }
   s.scheme = *scheme_kind;
@@ -609,6 +632,16 @@ absl::StatusOr<Kernel> ReadFile(hid_t f) {
   ASSIGN_OR_RETURN(auto kh, ReadArray<int64_t>(st.get(), "kernel_history", H5T_NATIVE_INT64));
   s.residual_history = rh;
   s.kernel_history = kh;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Kernel> ReadFile(hid_t f) {
+  Kernel k;
+  RETURN_IF_ERROR(ReadHeader(f, k));
+  RETURN_IF_ERROR(ReadGrid(f, k));
+  RETURN_IF_ERROR(ReadValues(f, k));
+  RETURN_IF_ERROR(ReadModel(f, k));
+  RETURN_IF_ERROR(ReadStats(f, k));
   return k;
 }
 
