@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "solver/feedback.h"
+#include "solver/problem.h"
 #include "solver/slice.h"
 
 namespace viab::server {
@@ -94,18 +95,6 @@ void FillCandidates(const std::vector<Variable>& vars, const CandidateSet& set,
   }
 }
 
-v1::Boundary ToProto(Boundary b) {
-  switch (b) {
-    case Boundary::kPeriodic:
-      return v1::PERIODIC;
-    case Boundary::kExtrapolate:
-      return v1::EXTRAPOLATE;
-    case Boundary::kNotViable:
-      break;
-  }
-  return v1::NOT_VIABLE;
-}
-
 absl::Status CheckBatch(int size, int max_batch, const char* field) {
   if (size == 0) return absl::InvalidArgumentError(absl::StrCat(field, ": empty batch"));
   if (size > max_batch) {
@@ -180,7 +169,7 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
     ai->set_lower(a.lower);
     ai->set_upper(a.upper);
     ai->set_nodes(a.nodes);
-    ai->set_boundary(ToProto(a.boundary));
+    ai->set_boundary(BoundaryToProto(a.boundary));
   }
   FillCandidates(k.control_variables, k.controls, info->mutable_controls());
   FillCandidates(k.disturbance_variables, k.disturbances, info->mutable_disturbances());

@@ -1,5 +1,7 @@
 #include "solver/grid.h"
 
+#include "absl/strings/str_cat.h"
+
 namespace viab {
 
 const char* BoundaryName(Boundary b) {
@@ -12,6 +14,14 @@ const char* BoundaryName(Boundary b) {
       return "extrapolate";
   }
   return "?";
+}
+
+absl::StatusOr<Boundary> ParseBoundaryName(absl::string_view name) {
+  for (Boundary b : {Boundary::kNotViable, Boundary::kPeriodic, Boundary::kExtrapolate}) {
+    if (name == BoundaryName(b)) return b;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("boundary '", name, "': expected not_viable, periodic or extrapolate"));
 }
 
 Grid::Grid(std::vector<GridAxis> axes) : axes_(std::move(axes)) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "absl/types/span.h"
 
 namespace viab {
@@ -14,6 +16,8 @@ namespace viab {
 enum class Boundary { kNotViable, kPeriodic, kExtrapolate };
 
 const char* BoundaryName(Boundary b);
+// The name back (a kernel file's); an unknown name is INVALID_ARGUMENT naming it.
+absl::StatusOr<Boundary> ParseBoundaryName(absl::string_view name);
 
 struct GridAxis {
   std::string name;

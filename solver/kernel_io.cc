@@ -471,15 +471,9 @@ absl::Status ReadGrid(hid_t f, Kernel& k) {
     a.lower = lower[i];
     a.upper = upper[i];
     a.nodes = nodes[i];
-    if (boundary[i] == "periodic") {
-      a.boundary = Boundary::kPeriodic;
-    } else if (boundary[i] == "extrapolate") {
-      a.boundary = Boundary::kExtrapolate;
-    } else if (boundary[i] == "not_viable") {
-      a.boundary = Boundary::kNotViable;
-    } else {
-      return absl::DataLossError(absl::StrCat("axes: unknown boundary '", boundary[i], "'"));
-    }
+    absl::StatusOr<Boundary> b = ParseBoundaryName(boundary[i]);
+    if (!b.ok()) return absl::DataLossError(absl::StrCat("axes: ", b.status().message()));
+    a.boundary = *b;
     if (a.nodes < 2 || !(a.lower < a.upper) || !std::isfinite(a.lower) || !std::isfinite(a.upper)) {
       return absl::DataLossError(absl::StrCat("axes: axis ", i, " is malformed"));
     }

@@ -132,6 +132,29 @@ absl::Status CheckKernelAlgorithm(const viab::v1::SolverOptions& o, bool model_c
 
 }  // namespace
 
+Boundary BoundaryFromProto(viab::v1::Boundary b) {
+  switch (b) {
+    case viab::v1::PERIODIC:
+      return Boundary::kPeriodic;
+    case viab::v1::EXTRAPOLATE:
+      return Boundary::kExtrapolate;
+    default:
+      return Boundary::kNotViable;
+  }
+}
+
+viab::v1::Boundary BoundaryToProto(Boundary b) {
+  switch (b) {
+    case Boundary::kPeriodic:
+      return viab::v1::PERIODIC;
+    case Boundary::kExtrapolate:
+      return viab::v1::EXTRAPOLATE;
+    case Boundary::kNotViable:
+      break;
+  }
+  return viab::v1::NOT_VIABLE;
+}
+
 absl::StatusOr<viab::v1::ProblemSpec> ParseSpecJson(absl::string_view json) {
   viab::v1::ProblemSpec spec;
   google::protobuf::util::JsonParseOptions options;
@@ -210,16 +233,7 @@ absl::StatusOr<Grid> GridFromSpec(const viab::v1::ProblemSpec& spec, const Dynam
     g.lower = a.lower() * *factor;
     g.upper = a.upper() * *factor;
     g.nodes = static_cast<int>(a.nodes());
-    switch (a.boundary()) {
-      case viab::v1::PERIODIC:
-        g.boundary = Boundary::kPeriodic;
-        break;
-      case viab::v1::EXTRAPOLATE:
-        g.boundary = Boundary::kExtrapolate;
-        break;
-      default:
-        g.boundary = Boundary::kNotViable;
-    }
+    g.boundary = BoundaryFromProto(a.boundary());
     nodes *= a.nodes();
     if (nodes > static_cast<double>(kMaxNodes)) {
       return absl::ResourceExhaustedError(StrCat("axes: the grid has over ", kMaxNodes, " nodes"));

@@ -90,6 +90,10 @@ struct Problem {
 absl::StatusOr<viab::v1::ProblemSpec> ParseSpecJson(absl::string_view json);
 std::string SpecToJson(const viab::v1::ProblemSpec& spec);
 
+// The API's Boundary and the grid's (one place for the pair; UNSPECIFIED is NOT_VIABLE).
+Boundary BoundaryFromProto(viab::v1::Boundary b);
+viab::v1::Boundary BoundaryToProto(Boundary b);
+
 absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
                                      const ModelRegistry& registry);
 

@@ -210,6 +210,12 @@ TEST(KindsTest, NamesReadBackAndUnknownNamesAreRefused) {
       << bad.status();
   EXPECT_NE(bad.status().message().find("fixed_point"), std::string::npos) << bad.status();
   EXPECT_FALSE(ParseSchemeName("FAST").ok());  // the file's names are lower case
+  for (Boundary b : {Boundary::kNotViable, Boundary::kPeriodic, Boundary::kExtrapolate}) {
+    EXPECT_EQ(*ParseBoundaryName(BoundaryName(b)), b);
+    EXPECT_EQ(BoundaryFromProto(BoundaryToProto(b)), b);
+  }
+  EXPECT_EQ(BoundaryFromProto(v1::BOUNDARY_UNSPECIFIED), Boundary::kNotViable);
+  EXPECT_FALSE(ParseBoundaryName("wrap").ok());
 }
 
 }  // namespace
