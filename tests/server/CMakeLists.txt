@@ -76,3 +76,12 @@ target_link_libraries(store_test PRIVATE viab_server GTest::gtest_main viab_warn
 target_compile_definitions(store_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
                                               VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(store_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+
+# viab_client on its own: options, error mapping, deadlines, Download and stream ends (a real
+# viabd on loopback).
+add_executable(client_test client_test.cc)
+target_link_libraries(client_test PRIVATE viab_client viab_solver GTest::gtest_main viab_warnings)
+target_compile_definitions(client_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                               VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(client_test viabd)
+gtest_discover_tests(client_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
