@@ -183,7 +183,9 @@ class JobProgressView {
   v1::JobState last_state_ = v1::JOB_STATE_UNSPECIFIED;
 };
 
-int WatchUntilDone(ViabClient& c, const std::string& id) {
+// A failed watch is an error (exit 1 through Fail); a job that ends other than SUCCEEDED is a
+// normal answer that still exits 1, so that a script's `solve --wait` can test the outcome.
+absl::StatusOr<int> WatchUntilDone(ViabClient& c, const std::string& id) {
   JobProgressView view;
   absl::StatusOr<v1::Job> last = c.WatchJob(id, [&](const v1::Job& j) {
     if (g_json) {
@@ -193,10 +195,340 @@ int WatchUntilDone(ViabClient& c, const std::string& id) {
       view.Update(j);
     }
   });
+  // The progress line ends before anything else is printed, the error included.
   view.Finish();
-  if (!last.ok()) return Fail(last.status());
+  RETURN_IF_ERROR(last.status());
   if (!g_json) std::printf("%s\n", JobLine(*last).c_str());
   return last->state() == v1::SUCCEEDED ? 0 : 1;
+}
+
+// Every flag's target. A run parses one subcommand, so subcommands that take the same thing
+// (a kernel name, a job id, --at) share one field.
+struct CliOptions {
+  ClientOptions client;
+  std::string name, x_axis, y_axis, out, id, spec_path, job_name;
+  std::vector<std::string> at;
+  double tau = 0.1;
+  bool wait = false;
+  // feedback's policy flags (FeedbackQueryFromFlags).
+  std::string rule = "plain";
+  double lookahead = 0, screen_tolerance = 0, tie_tolerance = 0;
+  std::vector<double> nominal, extra_disturbance;
+  bool overriding = false;
+};
+
+// The subcommands, kept to ask which one was parsed.
+struct Subcommands {
+  CLI::App *health, *kernels, *info, *del, *value, *feedback, *slice, *download, *solve, *jobs,
+      *job, *watch, *cancel;
+};
+
+// The flags before the subcommand: how to reach the server, and the output form.
+void DeclareGlobalFlags(CLI::App& app, CliOptions& o) {
+  app.require_subcommand(1);
+  // A global flag may also follow the subcommand ("viabctl kernels --json").
+  app.fallthrough();
+  app.add_option("--server", o.client.target, "viabd address")->capture_default_str();
+  app.add_option("--token", o.client.token, "bearer token (submit, cancel, delete)")
+      ->envname("VIAB_TOKEN");
+  app.add_flag("--tls", o.client.tls, "use TLS");
+  app.add_option("--tls-ca", o.client.tls_ca_file, "CA certificate to trust (PEM)");
+  app.add_option("--timeout", o.client.timeout_seconds, "seconds per call (0: none)")
+      ->capture_default_str();
+  app.add_flag("--json", g_json, "machine-readable output");
+}
+
+// feedback takes value's state, then --tau and the policy flags that FeedbackQueryFromFlags
+// reads.
+void DeclareFeedbackFlags(CLI::App& feedback, CliOptions& o) {
+  feedback.add_option("name", o.name)->required();
+  feedback.add_option("--at", o.at, "AXIS=VALUE, every axis, in its unit")->required();
+  feedback.add_option("--tau", o.tau, "extrapolation step, s")->capture_default_str();
+  feedback
+      .add_option("--rule", o.rule,
+                  "plain (eqs. 12/13) | lookahead (ties by a look-ahead) | safety-filter")
+      ->capture_default_str();
+  feedback.add_option("--lookahead", o.lookahead, "look-ahead, s (lookahead, safety-filter)");
+  feedback.add_option("--screen-tolerance", o.screen_tolerance,
+                      "V units: candidates this close to eq. (12)'s min-max are ranked");
+  feedback.add_option("--tie-tolerance", o.tie_tolerance, "V units: look-ahead ties");
+  feedback.add_option("--nominal", o.nominal,
+                      "safety-filter: the nominal command, one value per control, in its unit");
+  feedback.add_option("--overriding", o.overriding,
+                      "safety-filter: the previous answer overrode (the hysteresis)");
+  feedback.add_option("--extra-disturbance", o.extra_disturbance,
+                      "one disturbance more for eq. (12), one value per component");
+}
+
+// The whole command line; the declaration order is the order --help lists them in.
+Subcommands DeclareCli(CLI::App& app, CliOptions& o) {
+  DeclareGlobalFlags(app, o);
+  Subcommands cmd;
+  cmd.health = app.add_subcommand("health", "is the server serving?");
+  cmd.kernels = app.add_subcommand("kernels", "list the kernels");
+  cmd.info = app.add_subcommand("info", "a kernel's metadata");
+  cmd.info->add_option("name", o.name)->required();
+  cmd.del = app.add_subcommand("delete", "delete a kernel (token)");
+  cmd.del->add_option("name", o.name)->required();
+  cmd.value = app.add_subcommand("value", "V at one state");
+  cmd.value->add_option("name", o.name)->required();
+  cmd.value->add_option("--at", o.at, "AXIS=VALUE, every axis, in its unit")->required();
+  cmd.feedback = app.add_subcommand("feedback", "u*, v* of eqs. (12)/(13) at one state");
+  DeclareFeedbackFlags(*cmd.feedback, o);
+  cmd.slice = app.add_subcommand("slice", "a 2-D slice as PNG");
+  cmd.slice->add_option("name", o.name)->required();
+  cmd.slice->add_option("--x", o.x_axis)->required();
+  cmd.slice->add_option("--y", o.y_axis)->required();
+  cmd.slice->add_option("--at", o.at, "AXIS=VALUE for a fixed axis (default: its middle)");
+  cmd.slice->add_option("--png", o.out, "PNG file")->required();
+  cmd.download = app.add_subcommand("download", "fetch the kernel file");
+  cmd.download->add_option("name", o.name)->required();
+  cmd.download->add_option("-o,--output", o.out, "file to write")->required();
+  cmd.solve = app.add_subcommand("solve", "submit a problem spec (token)");
+  cmd.solve->add_option("spec", o.spec_path, "problem spec (JSON)")->required();
+  cmd.solve->add_option("--name", o.job_name, "kernel name in the store (default job-ID)");
+  cmd.solve->add_flag("--wait", o.wait, "follow the job until it ends");
+  cmd.jobs = app.add_subcommand("jobs", "list the jobs");
+  cmd.job = app.add_subcommand("job", "one job");
+  cmd.job->add_option("id", o.id)->required();
+  cmd.watch = app.add_subcommand("watch", "follow a job until it ends");
+  cmd.watch->add_option("id", o.id)->required();
+  cmd.cancel = app.add_subcommand("cancel", "cancel a job (token)");
+  cmd.cancel->add_option("id", o.id)->required();
+  return cmd;
+}
+
+// Exit 1 when the server answers but is not SERVING: a probe's answer, not an error.
+absl::StatusOr<int> RunHealth(ViabClient& c) {
+  ASSIGN_OR_RETURN(std::string s, c.Health());
+  std::printf(g_json ? "{\"status\": \"%s\"}\n" : "%s\n", s.c_str());
+  return s == "SERVING" ? 0 : 1;
+}
+
+// kernels, info and delete: the store.
+absl::StatusOr<int> RunKernelCommand(ViabClient& c, const Subcommands& cmd, const CliOptions& o) {
+  if (cmd.kernels->parsed()) {
+    ASSIGN_OR_RETURN(auto list, c.ListKernels());
+    if (g_json) {
+      // The server's own response message, so that the JSON is the API's.
+      v1::ListKernelsResponse r;
+      for (auto& k : list) *r.add_kernels() = k;
+      std::printf("%s\n", ToJson(r).c_str());
+    } else {
+      for (const auto& k : list) {
+        std::printf("%-24s %-18s %uD %10llu nodes  kernel %6.2f%%  %llu bytes\n", k.name().c_str(),
+                    k.model().c_str(), k.dims(), static_cast<unsigned long long>(k.nodes()),
+                    100 * k.kernel_fraction(), static_cast<unsigned long long>(k.file_bytes()));
+      }
+    }
+    return 0;
+  }
+  if (cmd.info->parsed()) {
+    ASSIGN_OR_RETURN(v1::KernelInfo k, c.GetKernel(o.name));
+    if (g_json) {
+      std::printf("%s\n", ToJson(k).c_str());
+    } else {
+      PrintInfo(k);
+    }
+    return 0;
+  }
+  RETURN_IF_ERROR(c.DeleteKernel(o.name));
+  std::printf(g_json ? "{\"deleted\": \"%s\"}\n" : "deleted %s\n", o.name.c_str());
+  return 0;
+}
+
+// The query of eqs. (12)/(13) at x. A policy goes with it only when a flag asks for more than
+// the plain rule; --lookahead and the tolerances alone leave the plain query as it was.
+absl::StatusOr<FeedbackQuery> FeedbackQueryFromFlags(const CliOptions& o,
+                                                     const std::vector<double>& x) {
+  FeedbackQuery q;
+  q.x = x;
+  q.tau = o.tau;
+  // "safety-filter" names the enum value SAFETY_FILTER.
+  std::string rule_name = o.rule;
+  for (char& ch : rule_name) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(ch));
+  v1::FeedbackRule parsed_rule;
+  if (!v1::FeedbackRule_Parse(rule_name, &parsed_rule) ||
+      parsed_rule == v1::FEEDBACK_RULE_UNSPECIFIED) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--rule '", o.rule, "': expected plain, lookahead or safety-filter"));
+  }
+  if (parsed_rule != v1::PLAIN || !o.nominal.empty() || !o.extra_disturbance.empty()) {
+    v1::FeedbackPolicy policy;
+    policy.set_rule(parsed_rule);
+    policy.set_lookahead_s(o.lookahead);
+    policy.set_screen_tolerance(o.screen_tolerance);
+    policy.set_tie_tolerance(o.tie_tolerance);
+    policy.mutable_nominal()->Add(o.nominal.begin(), o.nominal.end());
+    policy.set_overriding(o.overriding);
+    policy.mutable_extra_disturbance()->Add(o.extra_disturbance.begin(), o.extra_disturbance.end());
+    q.policy = policy;
+  }
+  return q;
+}
+
+// The answer, each control and disturbance by the kernel's name and unit for it.
+void PrintFeedback(const v1::KernelInfo& k, const CliOptions& o, const FeedbackQuery& q,
+                   const FeedbackAnswer& a) {
+  if (g_json) {
+    auto list = [](const std::vector<double>& v) {
+      std::string s;
+      for (double d : v) absl::StrAppend(&s, s.empty() ? "" : ", ", absl::StrFormat("%.17g", d));
+      return s;
+    };
+    std::printf(
+        "{\"u\": [%s], \"v\": [%s], \"value\": %.17g, \"minmax\": %.17g, \"maxmin\": %.17g, "
+        "\"lookahead_max\": %.17g, \"tied_controls\": %d, \"overriding\": %s}\n",
+        list(a.u).c_str(), list(a.v).c_str(), a.value, a.minmax, a.maxmin, a.lookahead_max,
+        a.tied_controls, a.overriding ? "true" : "false");
+    return;
+  }
+  std::printf("V = %.6g\n", a.value);
+  for (int i = 0; i < std::min<int>(k.controls_size(), a.u.size()); ++i) {
+    std::printf("u* %-10s = %g %s\n", k.controls(i).name().c_str(), a.u[i],
+                k.controls(i).unit().c_str());
+  }
+  for (int i = 0; i < std::min<int>(k.disturbances_size(), a.v.size()); ++i) {
+    std::printf("v* %-10s = %g %s\n", k.disturbances(i).name().c_str(), a.v[i],
+                k.disturbances(i).unit().c_str());
+  }
+  std::printf("min max = %.6g, max min = %.6g (tau %g s)\n", a.minmax, a.maxmin, o.tau);
+  if (q.policy) {
+    std::printf("rule %s: worst V along the look-ahead %.6g, %d candidates ranked%s\n",
+                o.rule.c_str(), a.lookahead_max, a.tied_controls,
+                q.policy->rule() == v1::SAFETY_FILTER
+                    ? (a.overriding ? ", overriding the nominal" : ", the nominal flies")
+                    : "");
+  }
+}
+
+// value and feedback: both need the kernel's axes to read --at into a state, before anything
+// else is checked.
+absl::StatusOr<int> RunStateQuery(ViabClient& c, const Subcommands& cmd, const CliOptions& o) {
+  ASSIGN_OR_RETURN(v1::KernelInfo k, c.GetKernel(o.name));
+  ASSIGN_OR_RETURN(std::vector<double> x, StateFromAt(k, o.at));
+  if (cmd.value->parsed()) {
+    ASSIGN_OR_RETURN(std::vector<double> v, c.Value(o.name, {x}));
+    if (g_json) {
+      std::printf("{\"value\": %.17g, \"inside\": %s}\n", v[0], v[0] <= 0 ? "true" : "false");
+    } else {
+      std::printf("V = %.6g (%s the kernel)\n", v[0], v[0] <= 0 ? "inside" : "outside");
+    }
+    return 0;
+  }
+  ASSIGN_OR_RETURN(FeedbackQuery q, FeedbackQueryFromFlags(o, x));
+  ASSIGN_OR_RETURN(std::vector<FeedbackAnswer> r, c.Feedback(o.name, {q}));
+  PrintFeedback(k, o, q, r[0]);
+  return 0;
+}
+
+// The slice as a heatmap: axes labelled with their units, and the fixed axes' values in the
+// title, since a PNG alone does not say where the slice was cut.
+plot::Heatmap SliceHeatmap(const std::string& name, const v1::KernelInfo& k,
+                           const v1::SliceResponse& s) {
+  plot::Heatmap map;
+  map.x.assign(s.x().begin(), s.x().end());
+  map.y.assign(s.y().begin(), s.y().end());
+  map.values.assign(s.values().begin(), s.values().end());
+  std::string where;
+  for (int i = 0; i < k.axes_size(); ++i) {
+    const auto& a = k.axes(i);
+    if (a.name() == s.x_axis())
+      map.x_label = absl::StrCat(a.name(), " [", a.unit(), "]");
+    else if (a.name() == s.y_axis())
+      map.y_label = absl::StrCat(a.name(), " [", a.unit(), "]");
+    else if (i < s.fixed_size())
+      absl::StrAppend(&where, where.empty() ? "" : ", ", a.name(), " = ",
+                      absl::StrFormat("%.4g", s.fixed(i)), " ", a.unit());
+  }
+  map.title = absl::StrCat(name, ": V (kernel: V <= 0)", where.empty() ? "" : " at ", where);
+  return map;
+}
+
+// --at's items are parsed before the first call, so that a malformed one is a usage error
+// (exit 2) whatever the server holds.
+absl::StatusOr<int> RunSlice(ViabClient& c, const CliOptions& o) {
+  ASSIGN_OR_RETURN(auto at, ParseAt(o.at));
+  ASSIGN_OR_RETURN(v1::KernelInfo k, c.GetKernel(o.name));
+  ASSIGN_OR_RETURN(v1::SliceResponse s, c.GetSlice(o.name, o.x_axis, o.y_axis, at));
+  RETURN_IF_ERROR(plot::WriteHeatmapPng(SliceHeatmap(o.name, k, s), o.out));
+  std::printf(g_json ? "{\"written\": \"%s\"}\n" : "written %s\n", o.out.c_str());
+  return 0;
+}
+
+absl::StatusOr<int> RunDownload(ViabClient& c, const CliOptions& o) {
+  ASSIGN_OR_RETURN(uint64_t n, c.Download(o.name, o.out));
+  std::printf(g_json ? "{\"written\": \"%s\", \"bytes\": %llu}\n" : "written %s (%llu bytes)\n",
+              o.out.c_str(), static_cast<unsigned long long>(n));
+  return 0;
+}
+
+// Unknown fields are refused, so that a misspelt field fails the submission here instead of
+// being dropped from the spec the server solves.
+absl::StatusOr<v1::ProblemSpec> ReadSpec(const std::string& path) {
+  absl::StatusOr<std::string> text = base::ReadFile(path);
+  if (!text.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("--spec ", text.status().message()));
+  }
+  v1::ProblemSpec spec;
+  google::protobuf::util::JsonParseOptions po;
+  po.ignore_unknown_fields = false;
+  auto st = google::protobuf::util::JsonStringToMessage(*text, &spec, po);
+  if (!st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": ", st.message().as_string()));
+  }
+  return spec;
+}
+
+// solve, jobs, job, watch and cancel: the jobs.
+absl::StatusOr<int> RunJobCommand(ViabClient& c, const Subcommands& cmd, const CliOptions& o) {
+  if (cmd.solve->parsed()) {
+    ASSIGN_OR_RETURN(v1::ProblemSpec spec, ReadSpec(o.spec_path));
+    ASSIGN_OR_RETURN(v1::Job j, c.SubmitSolve(spec, o.job_name));
+    if (g_json) {
+      std::printf("%s\n", ToJson(j).c_str());
+    } else {
+      std::printf("submitted job %s (kernel %s)\n", j.id().c_str(), j.name().c_str());
+    }
+    // The job id reaches a reader of the pipe before the watch, which may take hours.
+    std::fflush(stdout);
+    if (o.wait) return WatchUntilDone(c, j.id());
+    return 0;
+  }
+  if (cmd.jobs->parsed()) {
+    ASSIGN_OR_RETURN(auto list, c.ListJobs());
+    if (g_json) {
+      v1::ListJobsResponse r;
+      for (auto& j : list) *r.add_jobs() = j;
+      std::printf("%s\n", ToJson(r).c_str());
+    } else {
+      for (const auto& j : list) std::printf("%s\n", JobLine(j).c_str());
+    }
+    return 0;
+  }
+  if (cmd.watch->parsed()) return WatchUntilDone(c, o.id);
+  ASSIGN_OR_RETURN(v1::Job j, cmd.job->parsed() ? c.GetJob(o.id) : c.CancelJob(o.id));
+  std::printf("%s\n", g_json ? ToJson(j).c_str() : JobLine(j).c_str());
+  return 0;
+}
+
+// The exit code of the one parsed subcommand; an error is Fail's to print.
+absl::StatusOr<int> RunCommand(const Subcommands& cmd, const CliOptions& o) {
+  ASSIGN_OR_RETURN(std::unique_ptr<ViabClient> client, ViabClient::Connect(o.client));
+  ViabClient& c = *client;
+  if (cmd.health->parsed()) return RunHealth(c);
+  if (cmd.kernels->parsed() || cmd.info->parsed() || cmd.del->parsed()) {
+    return RunKernelCommand(c, cmd, o);
+  }
+  if (cmd.value->parsed() || cmd.feedback->parsed()) return RunStateQuery(c, cmd, o);
+  if (cmd.slice->parsed()) return RunSlice(c, o);
+  if (cmd.download->parsed()) return RunDownload(c, o);
+  if (cmd.solve->parsed() || cmd.jobs->parsed() || cmd.job->parsed() || cmd.watch->parsed() ||
+      cmd.cancel->parsed()) {
+    return RunJobCommand(c, cmd, o);
+  }
+  // Unreachable while require_subcommand(1) holds: a usage error, as CLI11 would report it.
+  return 2;
 }
 
 }  // namespace
@@ -205,267 +537,9 @@ int WatchUntilDone(ViabClient& c, const std::string& id) {
 int main(int argc, char** argv) {
   using namespace viab::client;  // NOLINT: a main() of this namespace's tool
   CLI::App app{"viabctl: the client of viabd, the viability kernel service"};
-  app.require_subcommand(1);
-  app.fallthrough();
-  ClientOptions o;
-  app.add_option("--server", o.target, "viabd address")->capture_default_str();
-  app.add_option("--token", o.token, "bearer token (submit, cancel, delete)")
-      ->envname("VIAB_TOKEN");
-  app.add_flag("--tls", o.tls, "use TLS");
-  app.add_option("--tls-ca", o.tls_ca_file, "CA certificate to trust (PEM)");
-  app.add_option("--timeout", o.timeout_seconds, "seconds per call (0: none)")
-      ->capture_default_str();
-  app.add_flag("--json", g_json, "machine-readable output");
-
-  std::string name, x_axis, y_axis, out, id, spec_path, job_name;
-  std::vector<std::string> at;
-  double tau = 0.1;
-  bool wait = false;
-  CLI::App* health = app.add_subcommand("health", "is the server serving?");
-  CLI::App* kernels = app.add_subcommand("kernels", "list the kernels");
-  CLI::App* info = app.add_subcommand("info", "a kernel's metadata");
-  info->add_option("name", name)->required();
-  CLI::App* del = app.add_subcommand("delete", "delete a kernel (token)");
-  del->add_option("name", name)->required();
-  CLI::App* value = app.add_subcommand("value", "V at one state");
-  value->add_option("name", name)->required();
-  value->add_option("--at", at, "AXIS=VALUE, every axis, in its unit")->required();
-  CLI::App* feedback = app.add_subcommand("feedback", "u*, v* of eqs. (12)/(13) at one state");
-  feedback->add_option("name", name)->required();
-  feedback->add_option("--at", at, "AXIS=VALUE, every axis, in its unit")->required();
-  feedback->add_option("--tau", tau, "extrapolation step, s")->capture_default_str();
-  std::string rule = "plain";
-  viab::v1::FeedbackPolicy policy;
-  double lookahead = 0, screen_tolerance = 0, tie_tolerance = 0;
-  std::vector<double> nominal, extra_disturbance;
-  bool overriding = false;
-  feedback
-      ->add_option("--rule", rule,
-                   "plain (eqs. 12/13) | lookahead (ties by a look-ahead) | safety-filter")
-      ->capture_default_str();
-  feedback->add_option("--lookahead", lookahead, "look-ahead, s (lookahead, safety-filter)");
-  feedback->add_option("--screen-tolerance", screen_tolerance,
-                       "V units: candidates this close to eq. (12)'s min-max are ranked");
-  feedback->add_option("--tie-tolerance", tie_tolerance, "V units: look-ahead ties");
-  feedback->add_option("--nominal", nominal,
-                       "safety-filter: the nominal command, one value per control, in its unit");
-  feedback->add_option("--overriding", overriding,
-                       "safety-filter: the previous answer overrode (the hysteresis)");
-  feedback->add_option("--extra-disturbance", extra_disturbance,
-                       "one disturbance more for eq. (12), one value per component");
-  CLI::App* slice = app.add_subcommand("slice", "a 2-D slice as PNG");
-  slice->add_option("name", name)->required();
-  slice->add_option("--x", x_axis)->required();
-  slice->add_option("--y", y_axis)->required();
-  slice->add_option("--at", at, "AXIS=VALUE for a fixed axis (default: its middle)");
-  slice->add_option("--png", out, "PNG file")->required();
-  CLI::App* download = app.add_subcommand("download", "fetch the kernel file");
-  download->add_option("name", name)->required();
-  download->add_option("-o,--output", out, "file to write")->required();
-  CLI::App* solve = app.add_subcommand("solve", "submit a problem spec (token)");
-  solve->add_option("spec", spec_path, "problem spec (JSON)")->required();
-  solve->add_option("--name", job_name, "kernel name in the store (default job-ID)");
-  solve->add_flag("--wait", wait, "follow the job until it ends");
-  CLI::App* jobs = app.add_subcommand("jobs", "list the jobs");
-  CLI::App* job = app.add_subcommand("job", "one job");
-  job->add_option("id", id)->required();
-  CLI::App* watch = app.add_subcommand("watch", "follow a job until it ends");
-  watch->add_option("id", id)->required();
-  CLI::App* cancel = app.add_subcommand("cancel", "cancel a job (token)");
-  cancel->add_option("id", id)->required();
+  CliOptions o;
+  const Subcommands cmd = DeclareCli(app, o);
   CLI11_PARSE(app, argc, argv);
-
-  absl::StatusOr<std::unique_ptr<ViabClient>> client = ViabClient::Connect(o);
-  if (!client.ok()) return Fail(client.status());
-  ViabClient& c = **client;
-
-  if (health->parsed()) {
-    absl::StatusOr<std::string> s = c.Health();
-    if (!s.ok()) return Fail(s.status());
-    std::printf(g_json ? "{\"status\": \"%s\"}\n" : "%s\n", s->c_str());
-    return *s == "SERVING" ? 0 : 1;
-  }
-  if (kernels->parsed()) {
-    auto list = c.ListKernels();
-    if (!list.ok()) return Fail(list.status());
-    if (g_json) {
-      viab::v1::ListKernelsResponse r;
-      for (auto& k : *list) *r.add_kernels() = k;
-      std::printf("%s\n", ToJson(r).c_str());
-    } else {
-      for (const auto& k : *list) {
-        std::printf("%-24s %-18s %uD %10llu nodes  kernel %6.2f%%  %llu bytes\n", k.name().c_str(),
-                    k.model().c_str(), k.dims(), static_cast<unsigned long long>(k.nodes()),
-                    100 * k.kernel_fraction(), static_cast<unsigned long long>(k.file_bytes()));
-      }
-    }
-    return 0;
-  }
-  if (info->parsed()) {
-    auto k = c.GetKernel(name);
-    if (!k.ok()) return Fail(k.status());
-    if (g_json) {
-      std::printf("%s\n", ToJson(*k).c_str());
-    } else {
-      PrintInfo(*k);
-    }
-    return 0;
-  }
-  if (del->parsed()) {
-    absl::Status s = c.DeleteKernel(name);
-    if (!s.ok()) return Fail(s);
-    std::printf(g_json ? "{\"deleted\": \"%s\"}\n" : "deleted %s\n", name.c_str());
-    return 0;
-  }
-  if (value->parsed() || feedback->parsed()) {
-    auto k = c.GetKernel(name);
-    if (!k.ok()) return Fail(k.status());
-    auto x = StateFromAt(*k, at);
-    if (!x.ok()) return Fail(x.status());
-    if (value->parsed()) {
-      auto v = c.Value(name, {*x});
-      if (!v.ok()) return Fail(v.status());
-      if (g_json) {
-        std::printf("{\"value\": %.17g, \"inside\": %s}\n", (*v)[0],
-                    (*v)[0] <= 0 ? "true" : "false");
-      } else {
-        std::printf("V = %.6g (%s the kernel)\n", (*v)[0], (*v)[0] <= 0 ? "inside" : "outside");
-      }
-      return 0;
-    }
-    FeedbackQuery q;
-    q.x = *x;
-    q.tau = tau;
-    std::string rule_name = rule;
-    for (char& ch : rule_name) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(ch));
-    viab::v1::FeedbackRule parsed_rule;
-    if (!viab::v1::FeedbackRule_Parse(rule_name, &parsed_rule) ||
-        parsed_rule == viab::v1::FEEDBACK_RULE_UNSPECIFIED) {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat("--rule '", rule, "': expected plain, lookahead or safety-filter")));
-    }
-    if (parsed_rule != viab::v1::PLAIN || !nominal.empty() || !extra_disturbance.empty()) {
-      policy.set_rule(parsed_rule);
-      policy.set_lookahead_s(lookahead);
-      policy.set_screen_tolerance(screen_tolerance);
-      policy.set_tie_tolerance(tie_tolerance);
-      policy.mutable_nominal()->Add(nominal.begin(), nominal.end());
-      policy.set_overriding(overriding);
-      policy.mutable_extra_disturbance()->Add(extra_disturbance.begin(), extra_disturbance.end());
-      q.policy = policy;
-    }
-    auto r = c.Feedback(name, {q});
-    if (!r.ok()) return Fail(r.status());
-    const FeedbackAnswer& a = (*r)[0];
-    auto list = [](const std::vector<double>& v) {
-      std::string s;
-      for (double d : v) absl::StrAppend(&s, s.empty() ? "" : ", ", absl::StrFormat("%.17g", d));
-      return s;
-    };
-    if (g_json) {
-      std::printf(
-          "{\"u\": [%s], \"v\": [%s], \"value\": %.17g, \"minmax\": %.17g, \"maxmin\": %.17g, "
-          "\"lookahead_max\": %.17g, \"tied_controls\": %d, \"overriding\": %s}\n",
-          list(a.u).c_str(), list(a.v).c_str(), a.value, a.minmax, a.maxmin, a.lookahead_max,
-          a.tied_controls, a.overriding ? "true" : "false");
-    } else {
-      std::printf("V = %.6g\n", a.value);
-      for (int i = 0; i < std::min<int>(k->controls_size(), a.u.size()); ++i) {
-        std::printf("u* %-10s = %g %s\n", k->controls(i).name().c_str(), a.u[i],
-                    k->controls(i).unit().c_str());
-      }
-      for (int i = 0; i < std::min<int>(k->disturbances_size(), a.v.size()); ++i) {
-        std::printf("v* %-10s = %g %s\n", k->disturbances(i).name().c_str(), a.v[i],
-                    k->disturbances(i).unit().c_str());
-      }
-      std::printf("min max = %.6g, max min = %.6g (tau %g s)\n", a.minmax, a.maxmin, tau);
-      if (q.policy) {
-        std::printf("rule %s: worst V along the look-ahead %.6g, %d candidates ranked%s\n",
-                    rule.c_str(), a.lookahead_max, a.tied_controls,
-                    parsed_rule == viab::v1::SAFETY_FILTER
-                        ? (a.overriding ? ", overriding the nominal" : ", the nominal flies")
-                        : "");
-      }
-    }
-    return 0;
-  }
-  if (slice->parsed()) {
-    auto m = ParseAt(at);
-    if (!m.ok()) return Fail(m.status());
-    auto k = c.GetKernel(name);
-    if (!k.ok()) return Fail(k.status());
-    auto s = c.GetSlice(name, x_axis, y_axis, *m);
-    if (!s.ok()) return Fail(s.status());
-    viab::plot::Heatmap map;
-    map.x.assign(s->x().begin(), s->x().end());
-    map.y.assign(s->y().begin(), s->y().end());
-    map.values.assign(s->values().begin(), s->values().end());
-    std::string where;
-    for (int i = 0; i < k->axes_size(); ++i) {
-      const auto& a = k->axes(i);
-      if (a.name() == s->x_axis())
-        map.x_label = absl::StrCat(a.name(), " [", a.unit(), "]");
-      else if (a.name() == s->y_axis())
-        map.y_label = absl::StrCat(a.name(), " [", a.unit(), "]");
-      else if (i < s->fixed_size())
-        absl::StrAppend(&where, where.empty() ? "" : ", ", a.name(), " = ",
-                        absl::StrFormat("%.4g", s->fixed(i)), " ", a.unit());
-    }
-    map.title = absl::StrCat(name, ": V (kernel: V <= 0)", where.empty() ? "" : " at ", where);
-    absl::Status w = viab::plot::WriteHeatmapPng(map, out);
-    if (!w.ok()) return Fail(w);
-    std::printf(g_json ? "{\"written\": \"%s\"}\n" : "written %s\n", out.c_str());
-    return 0;
-  }
-  if (download->parsed()) {
-    auto n = c.Download(name, out);
-    if (!n.ok()) return Fail(n.status());
-    std::printf(g_json ? "{\"written\": \"%s\", \"bytes\": %llu}\n" : "written %s (%llu bytes)\n",
-                out.c_str(), static_cast<unsigned long long>(*n));
-    return 0;
-  }
-  if (solve->parsed()) {
-    absl::StatusOr<std::string> text = viab::base::ReadFile(spec_path);
-    if (!text.ok()) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat("--spec ", text.status().message())));
-    }
-    viab::v1::ProblemSpec spec;
-    google::protobuf::util::JsonParseOptions po;
-    po.ignore_unknown_fields = false;
-    auto st = google::protobuf::util::JsonStringToMessage(*text, &spec, po);
-    if (!st.ok()) {
-      return Fail(
-          absl::InvalidArgumentError(absl::StrCat(spec_path, ": ", st.message().as_string())));
-    }
-    auto j = c.SubmitSolve(spec, job_name);
-    if (!j.ok()) return Fail(j.status());
-    if (g_json) {
-      std::printf("%s\n", ToJson(*j).c_str());
-    } else {
-      std::printf("submitted job %s (kernel %s)\n", j->id().c_str(), j->name().c_str());
-    }
-    std::fflush(stdout);
-    if (wait) return WatchUntilDone(c, j->id());
-    return 0;
-  }
-  if (jobs->parsed()) {
-    auto list = c.ListJobs();
-    if (!list.ok()) return Fail(list.status());
-    if (g_json) {
-      viab::v1::ListJobsResponse r;
-      for (auto& j : *list) *r.add_jobs() = j;
-      std::printf("%s\n", ToJson(r).c_str());
-    } else {
-      for (const auto& j : *list) std::printf("%s\n", JobLine(j).c_str());
-    }
-    return 0;
-  }
-  if (job->parsed() || cancel->parsed()) {
-    auto j = job->parsed() ? c.GetJob(id) : c.CancelJob(id);
-    if (!j.ok()) return Fail(j.status());
-    std::printf("%s\n", g_json ? ToJson(*j).c_str() : JobLine(*j).c_str());
-    return 0;
-  }
-  if (watch->parsed()) return WatchUntilDone(c, id);
-  return 2;
+  absl::StatusOr<int> code = RunCommand(cmd, o);
+  return code.ok() ? *code : Fail(code.status());
 }

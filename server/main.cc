@@ -14,6 +14,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <optional>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/ascii.h"
@@ -21,25 +22,40 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "base/file.h"
+#include "base/status_macros.h"
 #include "server/log.h"
 #include "server/server.h"
 #include "sim/reduced/reduced_model.h"
 #include "solver/models/examples.h"
 
-int main(int argc, char** argv) {
-  // The models viabd builds kernels and solves with: the example games and the aircraft.
-  viab::ModelRegistry models;
-  for (const absl::Status& s :
-       {viab::RegisterExampleModels(models), viab::RegisterAircraftModels(models)}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "viabd: %s\n", std::string(s.message()).c_str());
-      return 1;
-    }
-  }
-  CLI::App app{"viabd: the viability kernel service (gRPC)"};
-  viab::server::ServerOptions o;
-  o.models = &models;
+namespace viab::server {
+namespace {
+
+// The command line. Most flags set ServerOptions directly; the others are main's own (the port
+// file, the log format) or are checked and turned into options by ResolveFlags.
+struct Flags {
+  ServerOptions server;
   std::string token_file, port_file;
+  std::string log_format = "text";
+  // Strings, checked in ResolveFlags: a bad value must exit 2 naming the flag, like every start
+  // error.
+  std::string mpi_ranks, mpirun_args;
+  // The mpirun launcher's own flags, to refuse them with another launcher.
+  CLI::Option *ranks_opt = nullptr, *mpirun_opt = nullptr, *args_opt = nullptr,
+              *viabsolve_opt = nullptr;
+};
+
+// The models viabd builds kernels and solves with: the example games and the aircraft.
+absl::Status RegisterModels(ModelRegistry& models) {
+  for (const absl::Status& s : {RegisterExampleModels(models), RegisterAircraftModels(models)}) {
+    RETURN_IF_ERROR(s);
+  }
+  return absl::OkStatus();
+}
+
+// What is served, to whom, and how the server reports.
+void DeclareServingFlags(CLI::App& app, Flags& f) {
+  ServerOptions& o = f.server;
   app.add_option("--listen", o.listen, "address to listen on (port 0: any free port)")
       ->capture_default_str();
   app.add_option("--store", o.store, "kernel store directory")->required();
@@ -49,7 +65,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", o.threads, "threads per solve when the spec gives none (0: all)")
       ->check(CLI::Range(0, 1024));
   auto* tok = app.add_option("--token", o.token, "bearer token for submit, cancel and delete");
-  app.add_option("--token-file", token_file, "read the bearer token from a file")->excludes(tok);
+  app.add_option("--token-file", f.token_file, "read the bearer token from a file")->excludes(tok);
   app.add_option("--tls-cert", o.tls_cert, "TLS certificate chain (PEM)");
   app.add_option("--tls-key", o.tls_key, "TLS private key (PEM)");
   app.add_option("--max-batch", o.max_batch, "most states or queries in one call")
@@ -70,131 +86,192 @@ int main(int argc, char** argv) {
                  "seconds between scans of the store for new, changed or removed files (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--port-file", port_file, "write the port listened on to this file");
-  std::string log_format = "text";
-  app.add_option("--log-format", log_format,
+  app.add_option("--port-file", f.port_file, "write the port listened on to this file");
+  app.add_option("--log-format", f.log_format,
                  "text (key=value) or json (one object per line), on stderr")
       ->check(CLI::IsMember({"text", "json"}))
       ->capture_default_str();
   app.add_option("--metrics-listen", o.metrics_listen,
                  "serve Prometheus metrics on http://HOST:PORT/metrics (default: off)");
+}
+
+// How a job's solve runs. Declared after the serving flags: --help lists them in this order.
+void DeclareLauncherFlags(CLI::App& app, Flags& f) {
+  ServerOptions& o = f.server;
   app.add_option("--launcher", o.launcher,
                  "how a job's solve runs: in-process (worker threads of viabd) or mpirun "
                  "(MPIRUN ARGS -n RANKS VIABSOLVE ..., a process group per job)")
       ->capture_default_str();
-  // Strings, checked below: a bad value must exit 2 naming the flag, like every start error.
-  std::string mpi_ranks, mpirun_args;
-  auto* ranks_opt =
-      app.add_option("--mpi-ranks", mpi_ranks, "mpirun launcher: MPI ranks per job (default 2)");
-  auto* mpirun_opt = app.add_option("--mpirun", o.mpirun.mpirun,
-                                    "mpirun launcher: the launcher program (default: mpirun on "
-                                    "PATH)");
-  auto* args_opt = app.add_option("--mpirun-args", mpirun_args,
-                                  "mpirun launcher: extra arguments before -n, split on spaces "
-                                  "(e.g. --mpirun-args=\"--oversubscribe --bind-to none\")");
-  auto* viabsolve_opt = app.add_option(
+  f.ranks_opt =
+      app.add_option("--mpi-ranks", f.mpi_ranks, "mpirun launcher: MPI ranks per job (default 2)");
+  f.mpirun_opt = app.add_option("--mpirun", o.mpirun.mpirun,
+                                "mpirun launcher: the launcher program (default: mpirun on "
+                                "PATH)");
+  f.args_opt = app.add_option("--mpirun-args", f.mpirun_args,
+                              "mpirun launcher: extra arguments before -n, split on spaces "
+                              "(e.g. --mpirun-args=\"--oversubscribe --bind-to none\")");
+  f.viabsolve_opt = app.add_option(
       "--viabsolve", o.mpirun.viabsolve,
       "mpirun launcher: the viabsolve to run (default: beside viabd, in its build tree, or on "
       "PATH)");
-  // "--mpirun-args --oversubscribe" would read as a flag of viabd's own; the value of this
-  // option is always the next word.
+}
+
+// argv with every "--mpirun-args VALUE" as one "--mpirun-args=VALUE" word: "--mpirun-args
+// --oversubscribe" would read as a flag of viabd's own; the value of this option is always the
+// next word. args points into joined, whose strings stay put when the struct moves.
+struct JoinedArgs {
   std::vector<std::string> joined;
-  joined.reserve(static_cast<size_t>(argc));  // args keeps pointers into it
-  std::vector<char*> args(argv, argv + argc);
+  std::vector<char*> args;
+};
+
+JoinedArgs JoinMpirunArgs(int argc, char** argv) {
+  JoinedArgs a;
+  a.joined.reserve(static_cast<size_t>(argc));  // args keeps pointers into it
+  a.args.assign(argv, argv + argc);
+  std::vector<char*>& args = a.args;
   for (size_t i = 1; i + 1 < args.size(); ++i) {
     if (std::string(args[i]) == "--mpirun-args") {
-      joined.push_back(std::string("--mpirun-args=") + args[i + 1]);
+      a.joined.push_back(std::string("--mpirun-args=") + args[i + 1]);
       args.erase(args.begin() + static_cast<std::ptrdiff_t>(i),
                  args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
-      args.insert(args.begin() + static_cast<std::ptrdiff_t>(i), joined.back().data());
+      args.insert(args.begin() + static_cast<std::ptrdiff_t>(i), a.joined.back().data());
     }
   }
-  try {
-    app.parse(static_cast<int>(args.size()), args.data());
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  viab::server::SetLogFormat(*viab::server::ParseLogFormat(log_format));
-  using viab::server::LogError;
-  using viab::server::LogInfo;
-  auto usage_error = [](const std::string& flag, const std::string& msg) {
-    LogError("start_failed", msg, {{"flag", flag}});
-    return 2;
-  };
+  return a;
+}
+
+// A start error found in the flags: logged with the flag, exit 2 like CLI11's own usage errors.
+int UsageError(const std::string& flag, const std::string& msg) {
+  LogError("start_failed", msg, {{"flag", flag}});
+  return 2;
+}
+
+// The launcher and its flags into ServerOptions; the exit code when they are refused.
+std::optional<int> ResolveLauncher(Flags& f) {
+  ServerOptions& o = f.server;
   if (o.launcher != "in-process" && o.launcher != "mpirun") {
-    return usage_error("--launcher",
-                       "--launcher " + o.launcher + ": expected in-process or mpirun");
+    return UsageError("--launcher", "--launcher " + o.launcher + ": expected in-process or mpirun");
   }
   if (o.launcher != "mpirun") {
-    for (auto [opt, flag] : {std::pair{ranks_opt, "--mpi-ranks"},
-                             {mpirun_opt, "--mpirun"},
-                             {args_opt, "--mpirun-args"},
-                             {viabsolve_opt, "--viabsolve"}}) {
+    // A flag that would be ignored is refused: the job would not run as the operator asked.
+    for (auto [opt, flag] : {std::pair{f.ranks_opt, "--mpi-ranks"},
+                             {f.mpirun_opt, "--mpirun"},
+                             {f.args_opt, "--mpirun-args"},
+                             {f.viabsolve_opt, "--viabsolve"}}) {
       if (opt->count() > 0) {
-        return usage_error(flag, std::string(flag) + ": only with --launcher=mpirun");
+        return UsageError(flag, std::string(flag) + ": only with --launcher=mpirun");
       }
     }
   }
-  if (!mpi_ranks.empty() && (!absl::SimpleAtoi(mpi_ranks, &o.mpirun.ranks) || o.mpirun.ranks < 1 ||
-                             o.mpirun.ranks > 4096)) {
-    return usage_error("--mpi-ranks",
-                       "--mpi-ranks " + mpi_ranks + ": expected a whole number from 1 to 4096");
+  if (!f.mpi_ranks.empty() && (!absl::SimpleAtoi(f.mpi_ranks, &o.mpirun.ranks) ||
+                               o.mpirun.ranks < 1 || o.mpirun.ranks > 4096)) {
+    return UsageError("--mpi-ranks",
+                      "--mpi-ranks " + f.mpi_ranks + ": expected a whole number from 1 to 4096");
   }
-  o.mpirun.mpirun_args = absl::StrSplit(mpirun_args, ' ', absl::SkipEmpty());
+  o.mpirun.mpirun_args = absl::StrSplit(f.mpirun_args, ' ', absl::SkipEmpty());
+  return std::nullopt;
+}
 
-  if (!token_file.empty()) {
-    absl::StatusOr<std::string> token = viab::base::ReadFile(token_file);
+// The options that need more than parsing: the launcher, then the token file; the exit code
+// when the server must not start.
+std::optional<int> ResolveFlags(Flags& f) {
+  if (std::optional<int> refused = ResolveLauncher(f)) return refused;
+  if (!f.token_file.empty()) {
+    absl::StatusOr<std::string> token = base::ReadFile(f.token_file);
     if (!token.ok()) {
       LogError("start_failed", absl::StrCat("--token-file ", token.status().message()),
-               {{"flag", "--token-file"}, {"path", token_file}});
+               {{"flag", "--token-file"}, {"path", f.token_file}});
       return 2;
     }
-    o.token = std::string(absl::StripAsciiWhitespace(*token));
+    // An editor's trailing newline is not part of the token.
+    f.server.token = std::string(absl::StripAsciiWhitespace(*token));
   }
+  return std::nullopt;
+}
 
-  // Block the stop signals in every thread (gRPC and the workers inherit the mask), and take
-  // them synchronously below: no work happens in a signal handler.
+// Blocks the stop signals in every thread (gRPC and the workers inherit the mask, so this runs
+// before the server starts), to take them synchronously in ServeUntilStopSignal: no work
+// happens in a signal handler.
+sigset_t BlockStopSignals() {
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  return stop_signals;
+}
 
-  absl::StatusOr<std::unique_ptr<viab::server::Server>> server = viab::server::Server::Start(o);
+// The "listening" line and the port file: what scripts wait for before their first call.
+void AnnounceServing(const Flags& f, const Server& server) {
+  const ServerOptions& o = f.server;
+  // The sentence keeps "listening on port N": scripts (demo.sh) read the port from it.
+  LogInfo("listening",
+          absl::StrCat("listening on port ", server.port(), " (", o.listen, "), store ", o.store,
+                       ": ", server.kernels_loaded(), " kernels",
+                       o.token.empty() ? "" : ", token required for mutating calls",
+                       o.tls_cert.empty() ? "" : ", TLS"),
+          {{"port", server.port()},
+           {"listen", o.listen},
+           {"store", o.store},
+           {"kernels", server.kernels_loaded()},
+           {"token", !o.token.empty()},
+           {"tls", !o.tls_cert.empty()},
+           {"launcher", server.launcher()},
+           {"metrics_port", server.metrics_port()}});
+  if (!f.port_file.empty()) {
+    // Scripts poll for this file and read it at once: it must appear whole. A failure is
+    // reported but does not stop a server that is already serving.
+    if (absl::Status s = base::WriteFileAtomically(f.port_file, absl::StrCat(server.port(), "\n"));
+        !s.ok()) {
+      LogError("port_file_failed", absl::StrCat("--port-file ", s.message()),
+               {{"flag", "--port-file"}, {"path", f.port_file}});
+    }
+  }
+}
+
+// Serves until SIGTERM or SIGINT, then drains: running jobs checkpoint, calls in flight get 5 s.
+void ServeUntilStopSignal(Server& server, const sigset_t& stop_signals) {
+  int sig = 0;
+  sigwait(&stop_signals, &sig);
+  const char* sig_name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
+  LogInfo("draining", absl::StrCat(sig_name, ": draining"), {{"signal", sig_name}});
+  server.Shutdown(std::chrono::seconds(5));
+  LogInfo("stopped", "stopped");
+}
+
+}  // namespace
+}  // namespace viab::server
+
+int main(int argc, char** argv) {
+  using namespace viab::server;  // NOLINT: a main() of this namespace's tool
+  viab::ModelRegistry models;
+  if (absl::Status s = RegisterModels(models); !s.ok()) {
+    std::fprintf(stderr, "viabd: %s\n", std::string(s.message()).c_str());
+    return 1;
+  }
+  CLI::App app{"viabd: the viability kernel service (gRPC)"};
+  Flags f;
+  f.server.models = &models;
+  DeclareServingFlags(app, f);
+  DeclareLauncherFlags(app, f);
+  JoinedArgs joined = JoinMpirunArgs(argc, argv);
+  try {
+    app.parse(static_cast<int>(joined.args.size()), joined.args.data());
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  // The log format first: every line from here on, start errors included, is in it.
+  SetLogFormat(*ParseLogFormat(f.log_format));
+  if (std::optional<int> refused = ResolveFlags(f)) return *refused;
+
+  const sigset_t stop_signals = BlockStopSignals();
+  absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(f.server);
   if (!server.ok()) {
     LogError("start_failed", server.status().message(),
              {{"code", absl::StatusCodeToString(server.status().code())}});
     return server.status().code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
   }
-  // The sentence keeps "listening on port N": scripts (demo.sh) read the port from it.
-  LogInfo("listening",
-          absl::StrCat("listening on port ", (*server)->port(), " (", o.listen, "), store ",
-                       o.store, ": ", (*server)->kernels_loaded(), " kernels",
-                       o.token.empty() ? "" : ", token required for mutating calls",
-                       o.tls_cert.empty() ? "" : ", TLS"),
-          {{"port", (*server)->port()},
-           {"listen", o.listen},
-           {"store", o.store},
-           {"kernels", (*server)->kernels_loaded()},
-           {"token", !o.token.empty()},
-           {"tls", !o.tls_cert.empty()},
-           {"launcher", (*server)->launcher()},
-           {"metrics_port", (*server)->metrics_port()}});
-  if (!port_file.empty()) {
-    // Scripts poll for this file and read it at once: it must appear whole. A failure is
-    // reported but does not stop a server that is already serving.
-    if (absl::Status s =
-            viab::base::WriteFileAtomically(port_file, absl::StrCat((*server)->port(), "\n"));
-        !s.ok()) {
-      LogError("port_file_failed", absl::StrCat("--port-file ", s.message()),
-               {{"flag", "--port-file"}, {"path", port_file}});
-    }
-  }
-  int sig = 0;
-  sigwait(&stop_signals, &sig);
-  const char* sig_name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
-  LogInfo("draining", absl::StrCat(sig_name, ": draining"), {{"signal", sig_name}});
-  (*server)->Shutdown(std::chrono::seconds(5));
-  LogInfo("stopped", "stopped");
+  AnnounceServing(f, **server);
+  ServeUntilStopSignal(**server, stop_signals);
   return 0;
 }
