@@ -574,8 +574,6 @@ inline Lanes Load(const float* p) {
 inline Lanes Splat(float x) { return Lanes{} + x; }
 inline Lanes Min(Lanes a, Lanes b) { return a < b ? a : b; }
 inline Lanes Max(Lanes a, Lanes b) { return a > b ? a : b; }
-// p^r f^+ + p^l f^- for a column of f / h and the line's differences.
-inline Lanes Upwind(Lanes f, Lanes right, Lanes left) { return f * (f > 0.0f ? right : left); }
 
 void FastScheme::CompileProgram() {
   program_.clear();
@@ -620,7 +618,9 @@ void FastScheme::HamiltonianChunks(const float* row, int chunk, Scratch& s) cons
   auto add_term = [&](Lanes* acc) {
     for (int c = 0; c < Chunks; ++c) {
       const int o = c * kLanes;
-      acc[c] += Upwind(Load(row + t->column + o), Load(dr + t->diff + o), Load(dl + t->diff + o));
+      // Eq. (11)'s term for a column of f / h and the line's differences.
+      acc[c] +=
+          UpwindTerm(Load(row + t->column + o), Load(dr + t->diff + o), Load(dl + t->diff + o));
     }
     ++t;
   };

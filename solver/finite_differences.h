@@ -27,11 +27,12 @@ inline std::vector<double> ExitValues(const Grid& grid, double g_max) {
   return std::vector<double>(grid.dims(), std::max(0.0, g_max) + 1.0);
 }
 
-// p^r f^+ + p^l f^- with p^r = right_diff / h, p^l = left_diff / h (eq. 11), for a
-// rate f_over_h = f / h already divided by the spacing.
+// p^r f^+ + p^l f^- (eq. 11): the rate times the one-sided slope on its upwind side. T is a
+// scalar (the reference scheme: f and the slopes p = diff / h) or the fast scheme's lanes
+// (f / h and the differences); the lane-wise select is the same expression.
 template <typename T>
-inline T UpwindTerm(T f_over_h, T right_diff, T left_diff) {
-  return f_over_h > T(0) ? f_over_h * right_diff : f_over_h * left_diff;
+inline T UpwindTerm(T rate, T right, T left) {
+  return rate * (rate > 0 ? right : left);
 }
 
 }  // namespace viab

@@ -114,7 +114,7 @@ class ReferenceScheme : public Scheme {
             p_.model->Evaluate(x, u, v, absl::MakeSpan(f));
             double sum = 0;
             for (int i = 0; i < n; ++i) {
-              sum += pr[i] * std::max(f[i], 0.0) + pl[i] * std::min(f[i], 0.0);
+              sum += UpwindTerm(f[i], pr[i], pl[i]);
             }
             worst = std::max(worst, sum);
           }
