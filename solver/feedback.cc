@@ -18,19 +18,28 @@ class Decision {
            const CandidateSet& controls, const CandidateSet& disturbances,
            const FeedbackPolicy& policy)
       : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau), policy_(policy) {
-    const int nu = static_cast<int>(model.controls().size());
-    const int nv = static_cast<int>(model.disturbances().size());
-    controls_.resize(static_cast<size_t>(controls.size()), std::vector<double>(nu));
-    for (int64_t a = 0; a < controls.size(); ++a) {
-      controls.Combination(a, absl::MakeSpan(controls_[a]));
-      ResolveHold(model, controls, x, absl::MakeSpan(controls_[a]));  // held at x
+    // Flat rows (one allocation each): plain feedback is the service's hot path.
+    nu_ = model.controls().size();
+    nv_ = model.disturbances().size();
+    num_controls_ = static_cast<size_t>(controls.size());
+    controls_.resize(num_controls_ * nu_);
+    for (size_t a = 0; a < num_controls_; ++a) {
+      const absl::Span<double> u = absl::MakeSpan(controls_.data() + a * nu_, nu_);
+      controls.Combination(static_cast<int64_t>(a), u);
+      ResolveHold(model, controls, x, u);  // held at x
     }
     game_disturbances_ = disturbances.size();
-    disturbances_.resize(static_cast<size_t>(disturbances.size()), std::vector<double>(nv));
-    for (int64_t b = 0; b < disturbances.size(); ++b) {
-      disturbances.Combination(b, absl::MakeSpan(disturbances_[b]));
+    num_disturbances_ = static_cast<size_t>(disturbances.size());
+    disturbances_.resize((num_disturbances_ + 1) * nv_);
+    for (size_t b = 0; b < num_disturbances_; ++b) {
+      disturbances.Combination(static_cast<int64_t>(b),
+                               absl::MakeSpan(disturbances_.data() + b * nv_, nv_));
     }
-    if (!policy.extra_disturbance.empty()) disturbances_.push_back(policy.extra_disturbance);
+    if (!policy.extra_disturbance.empty()) {
+      std::copy(policy.extra_disturbance.begin(), policy.extra_disturbance.end(),
+                disturbances_.begin() + num_disturbances_ * nv_);
+      ++num_disturbances_;
+    }
     steps_ = policy.rule == FeedbackRule::kPlain
                  ? 1
                  : std::max(1, static_cast<int>(std::lround(policy.lookahead / tau)));
@@ -38,27 +47,31 @@ class Decision {
     y_.resize(x_.size());
   }
 
-  size_t controls() const { return controls_.size(); }
-  size_t disturbances() const { return disturbances_.size(); }
+  size_t controls() const { return num_controls_; }
+  size_t disturbances() const { return num_disturbances_; }
   size_t game_disturbances() const { return static_cast<size_t>(game_disturbances_); }
-  const std::vector<double>& control(size_t a) const { return controls_[a]; }
-  const std::vector<double>& disturbance(size_t b) const { return disturbances_[b]; }
+  absl::Span<const double> control(size_t a) const {
+    return absl::MakeConstSpan(controls_.data() + a * nu_, nu_);
+  }
+  absl::Span<const double> disturbance(size_t b) const {
+    return absl::MakeConstSpan(disturbances_.data() + b * nv_, nv_);
+  }
 
-  // Eq. (12)'s table V(x + tau f(x, u_a, v_b)); its points are kept, being every look-ahead's
-  // first step.
-  std::vector<double> Table() {
-    const size_t nu = controls_.size(), nw = disturbances_.size();
+  // Eq. (12)'s table V(x + tau f(x, u_a, v_b)). With a look-ahead its points are kept, being
+  // every look-ahead's first step (plain feedback, the server's hot path, keeps none).
+  std::vector<double> Table(bool keep_points) {
+    const size_t nu = num_controls_, nw = num_disturbances_, n = x_.size();
     std::vector<double> table(nu * nw);
-    first_.assign(nu * nw, std::vector<double>(x_.size()));
+    if (keep_points) first_.resize(nu * nw * n);
     for (size_t a = 0; a < nu; ++a) {
       for (size_t b = 0; b < nw; ++b) {
-        std::vector<double>& y = first_[a * nw + b];
-        model_.Evaluate(x_, controls_[a], disturbances_[b], absl::MakeSpan(f_));
-        for (size_t i = 0; i < x_.size(); ++i) y[i] = x_[i] + tau_ * f_[i];
-        table[a * nw + b] = kernel_.Value(y);
+        model_.Evaluate(x_, control(a), disturbance(b), absl::MakeSpan(f_));
+        for (size_t i = 0; i < n; ++i) y_[i] = x_[i] + tau_ * f_[i];
+        table[a * nw + b] = kernel_.Value(y_);
+        if (keep_points) std::copy(y_.begin(), y_.end(), first_.begin() + (a * nw + b) * n);
       }
     }
-    table_ = table;
+    if (keep_points) table_ = table;
     return table;
   }
 
@@ -74,19 +87,20 @@ class Decision {
   // `order` (optional) lists the disturbances in the order to roll them out: the likely worst, so
   // that a bounded look-ahead stops sooner.
   // `candidate` (optional) is u's index among the controls: its first steps are the table's.
-  std::optional<Ahead> LookAhead(const std::vector<double>& u, double bound = kInf,
+  std::optional<Ahead> LookAhead(absl::Span<const double> u, double bound = kInf,
                                  const std::vector<size_t>* order = nullptr,
                                  std::optional<size_t> candidate = std::nullopt) {
     Ahead r;
-    r.along.assign(disturbances_.size(), -kInf);
-    r.end.assign(disturbances_.size(), 0.0);
-    const size_t nw = disturbances_.size();
+    const size_t nw = num_disturbances_;
+    r.along.assign(nw, -kInf);
+    r.end.assign(nw, 0.0);
     for (size_t i = 0; i < nw; ++i) {
       const size_t b = order ? (*order)[i] : i;
       double value = 0;
       int k = 0;
       if (candidate) {
-        y_ = first_[*candidate * nw + b];
+        const auto point = first_.begin() + (*candidate * nw + b) * x_.size();
+        std::copy(point, point + x_.size(), y_.begin());
         value = table_[*candidate * nw + b];
         if (value > bound) return std::nullopt;
         r.along[b] = value;
@@ -95,7 +109,7 @@ class Decision {
         y_ = x_;
       }
       for (; k < steps_; ++k) {
-        model_.Evaluate(y_, u, disturbances_[b], absl::MakeSpan(f_));
+        model_.Evaluate(y_, u, disturbance(b), absl::MakeSpan(f_));
         for (size_t i = 0; i < y_.size(); ++i) y_[i] += tau_ * f_[i];
         value = kernel_.Value(y_);
         if (value > bound) return std::nullopt;
@@ -112,11 +126,12 @@ class Decision {
   std::vector<double> x_;
   double tau_;
   const FeedbackPolicy& policy_;
-  std::vector<std::vector<double>> controls_, disturbances_;
+  size_t nu_ = 0, nv_ = 0, num_controls_ = 0, num_disturbances_ = 0;
+  std::vector<double> controls_, disturbances_;  // [a * nu_ + j], [b * nv_ + k]
   int64_t game_disturbances_ = 0;
   int steps_ = 1;
   std::vector<double> f_, y_;
-  std::vector<std::vector<double>> first_;  // the table's points, [a * nw + b]
+  std::vector<double> first_;  // the table's points, [(a * nw + b) * n + i]
   std::vector<double> table_;
 };
 
@@ -289,7 +304,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
 
   Decision d(kernel, model, x, tau, P, Q, p);
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
-  const std::vector<double> table = d.Table();
+  const std::vector<double> table = d.Table(p.rule != FeedbackRule::kPlain);
   auto at = [&](size_t a, size_t b) { return table[a * nw + b]; };
 
   FeedbackResult r;
@@ -375,7 +390,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       r.lookahead_max = aheads[top]->worst_along();
       chosen_ahead = aheads[top];
     }
-    chosen = d.control(pick);
+    chosen.assign(d.control(pick).begin(), d.control(pick).end());
     r.minmax = minmax[pick];
   }
 
@@ -404,7 +419,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
     }
   }
   r.u = chosen;
-  r.v = d.disturbance(wind);
+  r.v.assign(d.disturbance(wind).begin(), d.disturbance(wind).end());
   return r;
 }
 
