@@ -426,23 +426,20 @@ absl::StatusOr<int> RunStateQuery(ViabClient& c, const Subcommands& cmd, const C
 // title, since a PNG alone does not say where the slice was cut.
 plot::Heatmap SliceHeatmap(const std::string& name, const v1::KernelInfo& k,
                            const v1::SliceResponse& s) {
-  plot::Heatmap map;
-  map.x.assign(s.x().begin(), s.x().end());
-  map.y.assign(s.y().begin(), s.y().end());
-  map.values.assign(s.values().begin(), s.values().end());
-  std::string where;
+  plot::SliceAxis x_axis, y_axis;
+  std::vector<plot::SliceAxis> fixed;
   for (int i = 0; i < k.axes_size(); ++i) {
     const auto& a = k.axes(i);
-    if (a.name() == s.x_axis())
-      map.x_label = absl::StrCat(a.name(), " [", a.unit(), "]");
-    else if (a.name() == s.y_axis())
-      map.y_label = absl::StrCat(a.name(), " [", a.unit(), "]");
-    else if (i < s.fixed_size())
-      absl::StrAppend(&where, where.empty() ? "" : ", ", a.name(), " = ",
-                      absl::StrFormat("%.4g", s.fixed(i)), " ", a.unit());
+    if (a.name() == s.x_axis()) {
+      x_axis = {a.name(), a.unit()};
+    } else if (a.name() == s.y_axis()) {
+      y_axis = {a.name(), a.unit()};
+    } else if (i < s.fixed_size()) {
+      fixed.push_back({a.name(), a.unit(), s.fixed(i)});
+    }
   }
-  map.title = absl::StrCat(name, ": V (kernel: V <= 0)", where.empty() ? "" : " at ", where);
-  return map;
+  return plot::KernelSliceHeatmap(name, {s.x().begin(), s.x().end()}, {s.y().begin(), s.y().end()},
+                                  {s.values().begin(), s.values().end()}, x_axis, y_axis, fixed);
 }
 
 // --at's items are parsed before the first call, so that a malformed one is a usage error

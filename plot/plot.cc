@@ -729,6 +729,30 @@ absl::Status CheckPanels(const std::vector<Panel>& panels) {
 
 }  // namespace
 
+Heatmap KernelSliceHeatmap(const std::string& what, std::vector<double> x, std::vector<double> y,
+                           std::vector<double> values, const SliceAxis& x_axis,
+                           const SliceAxis& y_axis, const std::vector<SliceAxis>& fixed) {
+  Heatmap map;
+  map.x = std::move(x);
+  map.y = std::move(y);
+  map.values = std::move(values);
+  map.x_label = x_axis.name + " [" + x_axis.unit + "]";
+  map.y_label = y_axis.name + " [" + y_axis.unit + "]";
+  const std::string where = FixedAxesText(fixed);
+  map.title = what + ": V (kernel: V <= 0)" + (where.empty() ? "" : " at " + where);
+  return map;
+}
+
+std::string FixedAxesText(const std::vector<SliceAxis>& fixed) {
+  std::string where;
+  for (const SliceAxis& a : fixed) {
+    char value[32];
+    std::snprintf(value, sizeof(value), "%.4g", a.value);
+    where += (where.empty() ? "" : ", ") + a.name + " = " + value + " " + a.unit;
+  }
+  return where;
+}
+
 absl::Status WriteHeatmapPng(const Heatmap& heatmap, const std::string& path, int width,
                              int height) {
   const Heatmap& h = heatmap;

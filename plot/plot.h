@@ -26,6 +26,19 @@ struct Heatmap {
   bool zero_contour = true;
 };
 
+// A 2-D slice of a kernel as a heatmap, from plain values (the solver's Slice, the API's
+// SliceResponse): axes labelled "name [unit]", and the fixed axes' values in the title, since a
+// PNG alone does not say where the slice was cut.
+struct SliceAxis {
+  std::string name, unit;
+  double value = 0;  // fixed axes only
+};
+Heatmap KernelSliceHeatmap(const std::string& what, std::vector<double> x, std::vector<double> y,
+                           std::vector<double> values, const SliceAxis& x_axis,
+                           const SliceAxis& y_axis, const std::vector<SliceAxis>& fixed);
+// "h = 1e+04 m, V_K = 190 m/s": the fixed axes as the title writes them.
+std::string FixedAxesText(const std::vector<SliceAxis>& fixed);
+
 struct Series {
   std::vector<double> x, y;
   std::string label;  // shown in the legend when non-empty

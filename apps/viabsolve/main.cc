@@ -82,8 +82,7 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
     }
   }
   std::fprintf(out, "algorithm  %s, soundness %s%s%s\n", AlgorithmName(s.algorithm),
-               SoundnessName(s.soundness),
-               s.bounds.empty() ? "" : ", bounds ", s.bounds.c_str());
+               SoundnessName(s.soundness), s.bounds.empty() ? "" : ", bounds ", s.bounds.c_str());
   std::fprintf(out, "solver     %s, time step %s (delta %.3g .. %.3g s), %d threads\n",
                SchemeName(s.scheme), TimeStepName(s.time_step), s.delta_min, s.delta_max,
                s.threads);
@@ -99,14 +98,13 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
                  static_cast<unsigned long long>(s.iterations));
   } else if (s.horizon > 0) {
     std::fprintf(out, "stopped    %s after %llu steps of %.4g s = %g s\n",
-                 StopReasonName(s.stop_reason),
-                 static_cast<unsigned long long>(s.iterations), s.delta_min, s.horizon);
+                 StopReasonName(s.stop_reason), static_cast<unsigned long long>(s.iterations),
+                 s.delta_min, s.horizon);
   } else {
     std::fprintf(out,
                  "stopped    %s after %llu iterations, residual %.3e per 0.01 s (tolerance %.1e)\n",
                  StopReasonName(s.stop_reason), static_cast<unsigned long long>(s.iterations),
-                 s.residual,
-                 s.tolerance);
+                 s.residual, s.tolerance);
   }
   std::fprintf(out, "time       %.2f s wall (%.2f s setup)\n", s.wall_seconds, s.setup_seconds);
   std::fprintf(out, "kernel     %lld nodes with V <= 0 = %.3f%% of the grid\n",
@@ -139,8 +137,8 @@ std::string InfoJson(const Kernel& k) {
       k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes,
       AlgorithmName(s.algorithm), SoundnessName(s.soundness), s.bounds, SchemeName(s.scheme),
       TimeStepName(s.time_step), s.delta_min, s.delta_max, s.iterations,
-      StopReasonName(s.stop_reason),
-      s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes, s.kernel_fraction);
+      StopReasonName(s.stop_reason), s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes,
+      s.kernel_fraction);
 }
 
 struct SolveFlags {
@@ -278,21 +276,16 @@ int RunSlice(const std::string& path, const std::string& x_axis, const std::stri
   if (!fixed.ok()) return Fail(AtError(fixed.status()));
   absl::StatusOr<Slice> slice = ExtractSlice(*k, x_axis, y_axis, *fixed);
   if (!slice.ok()) return Fail(slice.status());
-  plot::Heatmap map;
-  map.x = slice->x;
-  map.y = slice->y;
-  map.values = slice->values;
   const GridAxis& ax = k->grid.axis(slice->x_axis);
   const GridAxis& ay = k->grid.axis(slice->y_axis);
-  map.x_label = absl::StrCat(ax.name, " [", ax.unit, "]");
-  map.y_label = absl::StrCat(ay.name, " [", ay.unit, "]");
-  std::string where;
+  std::vector<plot::SliceAxis> others;
   for (int i = 0; i < k->grid.dims(); ++i) {
     if (i == slice->x_axis || i == slice->y_axis) continue;
-    absl::StrAppend(&where, where.empty() ? "" : ", ", k->grid.axis(i).name, " = ",
-                    absl::StrFormat("%.4g", slice->fixed[i]), " ", k->grid.axis(i).unit);
+    others.push_back({k->grid.axis(i).name, k->grid.axis(i).unit, slice->fixed[i]});
   }
-  map.title = absl::StrCat(k->model, ": V (kernel: V <= 0)", where.empty() ? "" : " at ", where);
+  const std::string where = plot::FixedAxesText(others);
+  const plot::Heatmap map = plot::KernelSliceHeatmap(
+      k->model, slice->x, slice->y, slice->values, {ax.name, ax.unit}, {ay.name, ay.unit}, others);
   absl::Status s = plot::WriteHeatmapPng(map, out);
   if (!s.ok()) return Fail(s);
   std::printf("written %s (%zu x %zu nodes%s%s)\n", out.c_str(), map.x.size(), map.y.size(),

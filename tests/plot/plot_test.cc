@@ -404,3 +404,25 @@ TEST(PanelsTest, RejectsBadInput) {
 
 }  // namespace
 }  // namespace viab::plot
+
+namespace viab::plot {
+namespace {
+
+// One slice-to-heatmap for viabsolve and viabctl: labels with units, the fixed axes in the
+// title.
+TEST(KernelSliceHeatmapTest, LabelsAndTitleSayWhereTheSliceWasCut) {
+  const Heatmap map =
+      KernelSliceHeatmap("demo", {0, 1}, {0, 1}, {-1, 0, 0, 1}, {"h", "m"}, {"V_K", "m/s"},
+                         {{"gamma_K", "deg", 0.5}, {"delta_T", "%", 90}});
+  EXPECT_EQ(map.x_label, "h [m]");
+  EXPECT_EQ(map.y_label, "V_K [m/s]");
+  EXPECT_EQ(map.title, "demo: V (kernel: V <= 0) at gamma_K = 0.5 deg, delta_T = 90 %");
+  EXPECT_EQ(map.values.size(), 4u);
+  EXPECT_EQ(
+      KernelSliceHeatmap("di", {0, 1}, {0, 1}, {0, 0, 0, 0}, {"x", "m"}, {"y", "m/s"}, {}).title,
+      "di: V (kernel: V <= 0)");
+  EXPECT_EQ(FixedAxesText({}), "");
+}
+
+}  // namespace
+}  // namespace viab::plot
