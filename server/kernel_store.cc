@@ -128,7 +128,8 @@ absl::StatusOr<int> KernelStore::Rescan() {
       failed_[name] = stamp;
       continue;
     }
-    absl::StatusOr<std::shared_ptr<const LoadedKernel>> k = LoadKernelFile(name, p.string(), registry_);
+    absl::StatusOr<std::shared_ptr<const LoadedKernel>> k =
+        LoadKernelFile(name, p.string(), registry_);
     if (!k.ok()) {
       // The file stays where it is (an operator may want to look at it); it is not served and
       // is retried only when it changes.
@@ -221,8 +222,7 @@ absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Adopt(const std
   RETURN_IF_ERROR(ValidateKernelName(name));
   std::lock_guard<std::mutex> scan_lock(scan_mu_);
   // Loaded before the rename: a file that does not read never replaces a served kernel.
-  ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k,
-                   LoadMutable(name, path, registry_));
+  ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k, LoadMutable(name, path, registry_));
   const std::string target = PathOf(name);
   // The same durable commit as WriteKernel's (the file is in .jobs/, on the store's file
   // system): synced, renamed over the target, and the directory synced.

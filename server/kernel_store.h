@@ -45,8 +45,9 @@ struct LoadedKernel {
 absl::Status ValidateKernelName(const std::string& name);
 
 // The loader: reads and verifies a kernel file and builds its model.
-absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(
-    const std::string& name, const std::string& path, const ModelRegistry& registry);
+absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
+                                                                   const std::string& path,
+                                                                   const ModelRegistry& registry);
 
 class KernelStore {
  public:

@@ -322,7 +322,8 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
   std::error_code exists_ec;
   if (fs::exists(CheckpointPath(id), exists_ec)) checkpoint_path = CheckpointPath(id);
   absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, options_.threads);
-  absl::StatusOr<Problem> problem = spec.ok() ? BuildProblem(*spec, kernels_->registry()) : spec.status();
+  absl::StatusOr<Problem> problem =
+      spec.ok() ? BuildProblem(*spec, kernels_->registry()) : spec.status();
   if (!problem.ok()) {
     Finish(e, v1::FAILED, absl::StrCat("spec: ", problem.status().message()));
     return;

@@ -24,8 +24,7 @@ struct Names {
       if (name == n) return kind;
       absl::StrAppend(&known, known.empty() ? "" : ", ", n);
     }
-    return absl::InvalidArgumentError(
-        absl::StrCat(what, " '", name, "': expected one of ", known));
+    return absl::InvalidArgumentError(absl::StrCat(what, " '", name, "': expected one of ", known));
   }
 };
 

@@ -46,8 +46,8 @@ class KernelOracle {
 // kernel's own parameters, so the feedback uses exactly the dynamics the kernel was solved for.
 class LocalKernelOracle : public KernelOracle {
  public:
-  static absl::StatusOr<std::unique_ptr<LocalKernelOracle>> Open(
-      const std::string& path, const ModelRegistry& registry);
+  static absl::StatusOr<std::unique_ptr<LocalKernelOracle>> Open(const std::string& path,
+                                                                 const ModelRegistry& registry);
   static absl::StatusOr<std::unique_ptr<LocalKernelOracle>> FromKernel(
       Kernel kernel, const ModelRegistry& registry);
 

@@ -27,8 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 
 Kernel SolveDoubleIntegrator(int nodes) {
-  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(viab::testing::ReadFile(
-      std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(
+      viab::testing::ReadFile(std::string(VIAB_SOURCE_DIR) + "/examples/double_integrator.json"));
   EXPECT_TRUE(spec.ok()) << spec.status();
   if (!spec.ok()) return Kernel();
   for (v1::Axis& a : *spec->mutable_axes()) a.set_nodes(nodes);
@@ -44,9 +44,8 @@ TEST(KernelStoreTest, NamesThatAreNotFileNamesAreRefused) {
   for (const char* good : {"di", "reduced_aircraft_demo", "a.b-c_1"}) {
     EXPECT_TRUE(ValidateKernelName(good).ok()) << good;
   }
-  for (const std::string& bad :
-       {std::string(""), std::string(".hidden"), std::string("a/b"), std::string("a b"),
-        std::string(129, 'x'), std::string("..")}) {
+  for (const std::string& bad : {std::string(""), std::string(".hidden"), std::string("a/b"),
+                                 std::string("a b"), std::string(129, 'x'), std::string("..")}) {
     EXPECT_EQ(ValidateKernelName(bad).code(), absl::StatusCode::kInvalidArgument) << bad;
   }
 }
@@ -214,10 +213,10 @@ TEST(MetricsTest, RenderIsThePrometheusTextFormat) {
   m.AddGauge({"viabd_kernels", "gauge", "kernels in memory", [] {
                 return std::vector<Metrics::Sample>{{"", 2}};
               }});
-  m.AddGauge({"viabd_jobs", "gauge", "jobs by state", [] {
-                return std::vector<Metrics::Sample>{{"state=\"RUNNING\"", 1},
-                                                    {"state=\"QUEUED\"", 4}};
-              }});
+  m.AddGauge(
+      {"viabd_jobs", "gauge", "jobs by state", [] {
+         return std::vector<Metrics::Sample>{{"state=\"RUNNING\"", 1}, {"state=\"QUEUED\"", 4}};
+       }});
   const std::string text = m.Render();
   auto has = [&](const std::string& s) { return text.find(s) != std::string::npos; };
   EXPECT_TRUE(has("# TYPE viabd_kernels gauge")) << text;

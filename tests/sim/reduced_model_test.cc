@@ -208,8 +208,8 @@ TEST(ReducedModelTest, LocalSolvesReachTheReferenceFixedPoint) {
     // All three stop at the tolerance, not at the fixed point: within the distance left.
     EXPECT_LT(d.max_abs, 5e-3) << k;
     std::cerr << "reference " << kernels[0].stats.iterations << " sweeps; fast "
-              << TimeStepName(kernels[k].stats.time_step) << " " << kernels[k].stats.iterations << ", max |dV| "
-              << d.max_abs << "\n";
+              << TimeStepName(kernels[k].stats.time_step) << " " << kernels[k].stats.iterations
+              << ", max |dV| " << d.max_abs << "\n";
   }
   EXPECT_LT(kernels[2].stats.iterations, kernels[1].stats.iterations);
 }

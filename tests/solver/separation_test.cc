@@ -5,9 +5,9 @@
 #include <random>
 
 #include "gtest/gtest.h"
-#include "tests/solver/test_specs.h"
 #include "solver/finite_differences.h"
 #include "solver/models/examples.h"
+#include "tests/solver/test_specs.h"
 
 namespace viab {
 namespace {

@@ -182,10 +182,9 @@ namespace {
 
 // The kinds travel as enums; their names exist for files and output, and read back exactly.
 TEST(KindsTest, NamesReadBackAndUnknownNamesAreRefused) {
-  for (StopReason r :
-       {StopReason::kNone, StopReason::kConverged, StopReason::kFixedPoint,
-        StopReason::kMaxIterations, StopReason::kMaxWallTime, StopReason::kHorizon,
-        StopReason::kInterrupted, StopReason::kCheckpoint}) {
+  for (StopReason r : {StopReason::kNone, StopReason::kConverged, StopReason::kFixedPoint,
+                       StopReason::kMaxIterations, StopReason::kMaxWallTime, StopReason::kHorizon,
+                       StopReason::kInterrupted, StopReason::kCheckpoint}) {
     EXPECT_EQ(*ParseStopReasonName(StopReasonName(r)), r) << StopReasonName(r);
   }
   for (TimeStepKind t : {TimeStepKind::kLocalCfl, TimeStepKind::kGlobalCfl, TimeStepKind::kFixed,
