@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
 #include "solver/problem.h"
@@ -148,7 +149,7 @@ void SolveManager::Shutdown() {
 
 absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const std::string& name) {
   if (!name.empty()) {
-    if (absl::Status s = ValidateKernelName(name); !s.ok()) return s;
+    RETURN_IF_ERROR(ValidateKernelName(name));
   }
   const std::string json = SpecToJson(spec);
   // Every check BuildProblem makes (fields, units, the memory budget) happens here, before
@@ -181,10 +182,10 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
   job.set_created(Now());
   job.mutable_progress()->set_eta_seconds(-1);  // not known yet (0 would read "done")
   job.mutable_progress()->set_fraction_done(-1);
-  if (absl::Status s = jobs_->Insert(e->record); !s.ok()) return s;
+  RETURN_IF_ERROR(jobs_->Insert(e->record));
   if (name.empty()) {
     job.set_name(absl::StrCat("job-", job.id()));
-    if (absl::Status s = jobs_->Update(e->record); !s.ok()) return s;
+    RETURN_IF_ERROR(jobs_->Update(e->record));
   }
   v1::Job snapshot;
   {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 
 namespace viab {
 namespace {
@@ -300,7 +301,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
                      model.disturbances().size(), " disturbances, got ", P.components(), " and ",
                      Q.components()));
   }
-  if (absl::Status s = ValidateFeedbackPolicy(p, model); !s.ok()) return s;
+  RETURN_IF_ERROR(ValidateFeedbackPolicy(p, model));
 
   Decision d(kernel, model, x, tau, P, Q, p);
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/frames.h"
 #include "sim/aircraft/loads.h"
 
@@ -85,7 +86,7 @@ absl::StatusOr<Ekf> Ekf::Create(const EkfConfig& c, const EkfInitialState& x0,
       {"gravity", c.gravity},
       {"max_step", c.max_step}};
   for (const auto& [field, value] : positive) {
-    if (absl::Status s = CheckPositive(kC, field, value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckPositive(kC, field, value));
   }
   const std::pair<const char*, double> non_negative[] = {{"gyro_noise", c.gyro_noise},
                                                          {"accel_noise", c.accel_noise},
@@ -94,7 +95,7 @@ absl::StatusOr<Ekf> Ekf::Create(const EkfConfig& c, const EkfInitialState& x0,
                                                          {"gps_gate", c.gps_gate},
                                                          {"baro_gate", c.baro_gate}};
   for (const auto& [field, value] : non_negative) {
-    if (absl::Status s = CheckNonNegative(kC, field, value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckNonNegative(kC, field, value));
   }
   constexpr char kS[] = "EkfInitialSigmas";
   const std::pair<const char*, double> sigmas[] = {{"position_horizontal", s0.position_horizontal},
@@ -104,7 +105,7 @@ absl::StatusOr<Ekf> Ekf::Create(const EkfConfig& c, const EkfInitialState& x0,
                                                    {"gyro_bias", s0.gyro_bias},
                                                    {"accel_bias", s0.accel_bias}};
   for (const auto& [field, value] : sigmas) {
-    if (absl::Status s = CheckPositive(kS, field, value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckPositive(kS, field, value));
   }
   constexpr char kX[] = "EkfInitialState";
   if (!std::isfinite(x0.time)) {
@@ -115,7 +116,7 @@ absl::StatusOr<Ekf> Ekf::Create(const EkfConfig& c, const EkfInitialState& x0,
                                                          {"gyro_bias", &x0.gyro_bias},
                                                          {"accel_bias", &x0.accel_bias}};
   for (const auto& [field, value] : vectors) {
-    if (absl::Status s = CheckFinite(kX, field, *value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckFinite(kX, field, *value));
   }
   const double q_norm = x0.q_ob.norm();
   if (!std::isfinite(q_norm) || q_norm < 1e-9) {

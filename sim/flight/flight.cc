@@ -90,7 +90,7 @@ std::string WindCaseName(const WindCase& w) {
 
 absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Aircraft& aircraft,
                                       int nodes_per_axis) {
-  if (absl::Status s = CheckReducedAircraftAxes(kernel); !s.ok()) return s;
+  RETURN_IF_ERROR(CheckReducedAircraftAxes(kernel));
   std::optional<BestTrim> best;
   const int n = std::max(nodes_per_axis, 2);
   for (int i = 0; i < n; ++i) {

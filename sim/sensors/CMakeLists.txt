@@ -5,4 +5,4 @@ add_library(viab_sensors STATIC sensors.cc)
 viab_target_includes(viab_sensors sim/sensors)
 target_link_libraries(viab_sensors
   PUBLIC viab_eigen viab_aircraft absl::status absl::statusor
-  PRIVATE absl::strings viab_warnings viab_optimise)
+  PRIVATE viab_base absl::strings viab_warnings viab_optimise)

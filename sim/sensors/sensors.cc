@@ -5,6 +5,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/frames.h"
 
 namespace viab::sim {
@@ -67,14 +68,14 @@ absl::StatusOr<SensorSuite> SensorSuite::Create(const SensorConfig& c) {
       {"gps_velocity_vertical", c.gps_velocity_vertical},
   };
   for (const auto& [field, value] : sigmas) {
-    if (absl::Status s = CheckSigma(field, value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckSigma(field, value));
   }
   const std::pair<const char*, double> rates[] = {{"imu_rate", c.imu_rate},
                                                   {"air_data_rate", c.air_data_rate},
                                                   {"baro_rate", c.baro_rate},
                                                   {"gps_rate", c.gps_rate}};
   for (const auto& [field, value] : rates) {
-    if (absl::Status s = CheckRate(field, value); !s.ok()) return s;
+    RETURN_IF_ERROR(CheckRate(field, value));
   }
   SensorSuite suite(c);
   suite.gyro_bias_ = suite.Gaussian3(c.gyro_bias, c.gyro_bias, c.gyro_bias);

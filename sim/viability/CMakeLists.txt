@@ -6,4 +6,4 @@ add_library(viab_viability STATIC
 viab_target_includes(viab_viability sim/viability)
 target_link_libraries(viab_viability
   PUBLIC viab_solver viab_aircraft
-  PRIVATE absl::strings viab_warnings viab_optimise)
+  PRIVATE viab_base absl::strings viab_warnings viab_optimise)

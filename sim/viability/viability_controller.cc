@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 
 namespace viab::sim {
 namespace {
@@ -118,7 +119,7 @@ absl::StatusOr<ViabilityController> ViabilityController::Create(
                                                      " and ", b.upper));
     }
   }
-  if (absl::Status s = CheckReducedAircraftAxes(*kernel); !s.ok()) return s;
+  RETURN_IF_ERROR(CheckReducedAircraftAxes(*kernel));
   return ViabilityController(c, std::move(kernel));
 }
 
