@@ -11,8 +11,9 @@
 # Usage: bench/section6.sh --kernel KERNEL.h5 [--out DIR] [--seeds N] [--jobs N] [--viabsim BIN]
 #                          [--config NAME='VIABSIM ARGS' ...] [--doc docs/section6.md]
 #                          [--block NAME] [--figures 'NAME ...'] [--report-only]
-#   --config  a controller configuration (repeatable; default: paper, safety-filter and
-#             plain = the paper's eq. 12/13 with first-of-equals ties and no wind states)
+#   --config  a controller configuration (repeatable; default: paper, paper-best = paper with
+#             alpha_K,c over [-2, 6] deg, safety-filter and plain = the paper's eq. 12/13 with
+#             first-of-equals ties and no wind states)
 #   --doc     rewrite the block between the markers `<!-- section6.sh:begin BLOCK -->` and
 #             `<!-- section6.sh:end BLOCK -->` of this Markdown file with the tables, and copy the
 #             figures to docs/images/section6/BLOCK/ (--block, default "results": one block per
@@ -58,8 +59,9 @@ done
 [ -f "$kernel" ] || { echo "section6.sh: no kernel file $kernel" >&2; exit 2; }
 [ -x "$bin" ] || { echo "section6.sh: no viabsim at $bin (--viabsim BIN)" >&2; exit 2; }
 if ((${#names[@]} == 0)); then
-  names=(paper safety-filter plain)
+  names=(paper paper-best safety-filter plain)
   args[paper]="--mode paper"
+  args[paper-best]="--mode paper --alpha-range -2 6"
   args[safety-filter]="--mode safety-filter"
   args[plain]="--mode paper --lookahead 0 --tie-tolerance 0 --no-wind-estimation"
 fi
