@@ -47,8 +47,7 @@ namespace {
 absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& name,
                                                           const std::string& path,
                                                           const ModelRegistry& registry) {
-  absl::StatusOr<Kernel> kernel = ReadKernel(path);
-  if (!kernel.ok()) return kernel.status();
+  ASSIGN_OR_RETURN(Kernel kernel, ReadKernel(path));
   auto loaded = std::make_shared<LoadedKernel>();
   loaded->name = name;
   loaded->path = path;
@@ -57,23 +56,23 @@ absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& nam
   if (ec) loaded->file_bytes = 0;
   loaded->stamp = StampOf(path);
   absl::StatusOr<std::unique_ptr<Dynamics>> model =
-      registry.Create(kernel->model, kernel->parameters);
+      registry.Create(kernel.model, kernel.parameters);
   if (!model.ok()) {
     return absl::Status(model.status().code(),
                         absl::StrCat(path, ": model: ", model.status().message()));
   }
-  if (static_cast<int>((*model)->states().size()) != kernel->grid.dims()) {
-    return absl::DataLossError(absl::StrCat(path, ": model ", kernel->model, " has ",
+  if (static_cast<int>((*model)->states().size()) != kernel.grid.dims()) {
+    return absl::DataLossError(absl::StrCat(path, ": model ", kernel.model, " has ",
                                             (*model)->states().size(), " states, the grid ",
-                                            kernel->grid.dims()));
+                                            kernel.grid.dims()));
   }
   loaded->model = *std::move(model);
-  if (!kernel->values.empty()) {
-    auto [lo, hi] = std::minmax_element(kernel->values.begin(), kernel->values.end());
+  if (!kernel.values.empty()) {
+    auto [lo, hi] = std::minmax_element(kernel.values.begin(), kernel.values.end());
     loaded->value_min = *lo;
     loaded->value_max = *hi;
   }
-  loaded->kernel = *std::move(kernel);
+  loaded->kernel = std::move(kernel);
   return loaded;
 }
 
@@ -82,9 +81,8 @@ absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& nam
 absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
                                                                    const std::string& path,
                                                                    const ModelRegistry& registry) {
-  absl::StatusOr<std::shared_ptr<LoadedKernel>> k = LoadMutable(name, path, registry);
-  if (!k.ok()) return k.status();
-  return std::shared_ptr<const LoadedKernel>(*std::move(k));
+  ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k, LoadMutable(name, path, registry));
+  return std::shared_ptr<const LoadedKernel>(std::move(k));
 }
 
 std::string KernelStore::PathOf(const std::string& name) const {

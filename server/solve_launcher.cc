@@ -282,17 +282,17 @@ absl::StatusOr<LaunchOutcome> InProcessLauncher::Run(LaunchRequest& req) {
     }
     if (req.on_checkpoint) req.on_checkpoint(k.stats.iterations);
   };
-  absl::StatusOr<Kernel> kernel = Solve(*req.problem, control, req.resume ? &*req.resume : nullptr);
-  if (!kernel.ok()) return kernel.status();
+  ASSIGN_OR_RETURN(Kernel kernel,
+                   Solve(*req.problem, control, req.resume ? &*req.resume : nullptr));
   LaunchOutcome out;
-  if (kernel->complete) {
+  if (kernel.complete) {
     out.complete = true;
-    out.kernel = std::make_unique<Kernel>(*std::move(kernel));
+    out.kernel = std::make_unique<Kernel>(std::move(kernel));
     return out;
   }
-  out.iteration = kernel->stats.iterations;
+  out.iteration = kernel.stats.iterations;
   if (req.cancel != nullptr && req.cancel->load()) return out;  // a cancelled job keeps nothing
-  if (absl::Status s = WriteKernel(*kernel, cp); s.ok()) {
+  if (absl::Status s = WriteKernel(kernel, cp); s.ok()) {
     out.checkpointed = true;
   } else {
     LogWarn("job_checkpoint_failed",

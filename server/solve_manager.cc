@@ -47,9 +47,8 @@ absl::StatusOr<v1::ProblemSpec> JobSpec(const std::string& spec_json, int thread
 
 absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads,
                                         const ModelRegistry& registry) {
-  absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, threads);
-  if (!spec.ok()) return spec.status();
-  return BuildProblem(*spec, registry);
+  ASSIGN_OR_RETURN(v1::ProblemSpec spec, JobSpec(spec_json, threads));
+  return BuildProblem(spec, registry);
 }
 
 }  // namespace
@@ -87,12 +86,11 @@ bool SolveManager::HasCheckpoint(const Entry& e) const {
 }
 
 absl::Status SolveManager::Recover() {
-  absl::StatusOr<std::vector<JobRecord>> rows = jobs_->List();
-  if (!rows.ok()) return rows.status();
+  ASSIGN_OR_RETURN(std::vector<JobRecord> rows, jobs_->List());
   std::vector<std::shared_ptr<Entry>> changed;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (JobRecord& r : *rows) {
+    for (JobRecord& r : rows) {
       auto e = std::make_shared<Entry>();
       const v1::JobState state = r.job.state();
       e->record = std::move(r);

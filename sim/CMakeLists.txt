@@ -35,7 +35,7 @@ add_library(viab_reduced_model STATIC reduced/reduced_model.cc)
 viab_target_includes(viab_reduced_model sim/reduced)
 target_link_libraries(viab_reduced_model
   PUBLIC viab_aircraft viab_solver
-  PRIVATE absl::strings viab_warnings viab_optimise)
+  PRIVATE viab_base absl::strings viab_warnings viab_optimise)
 
 add_executable(viab_plot_gains tools/plot_gains.cc)
 target_link_libraries(viab_plot_gains PRIVATE viab_aircraft viab_plot absl::str_format viab_warnings)
@@ -48,7 +48,7 @@ add_library(viab_sim_blocks STATIC
 viab_target_includes(viab_sim_blocks sim/wind sim/actuators)
 target_link_libraries(viab_sim_blocks
   PUBLIC viab_eigen absl::status absl::statusor
-  PRIVATE viab_warnings viab_optimise)
+  PRIVATE viab_base viab_warnings viab_optimise)
 
 # The 6-DOF simulator plant (sim/sixdof) and the NDI controller (sim/control).
 add_subdirectory(sixdof)

@@ -30,6 +30,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "base/status_macros.h"
 #include "solver/acceleration.h"
 #include "solver/aligned_buffer.h"
 #include "solver/finite_differences.h"
@@ -486,12 +487,11 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
   min_delta_ = min_step;
   max_delta_ = max_step;
   if (p_.settings.time_step != TimeStepKind::kLocalCfl && !local_solve_) {
-    absl::StatusOr<UniformStep> step = ChooseUniformStep(p_.settings, min_step);
-    if (!step.ok()) return step.status();
+    ASSIGN_OR_RETURN(UniformStep step, ChooseUniformStep(p_.settings, min_step));
     uniform_delta_ = true;
-    uniform_delta_value_ = static_cast<float>(step->delta);
-    horizon_steps_ = step->steps;
-    min_delta_ = max_delta_ = step->delta;
+    uniform_delta_value_ = static_cast<float>(step.delta);
+    horizon_steps_ = step.steps;
+    min_delta_ = max_delta_ = step.delta;
     if (tabulated_) {
       for (int64_t r = 0; r < reduced_lines_; ++r) {
         std::fill_n(table_.data() + r * row_floats_, line_len_, uniform_delta_value_);

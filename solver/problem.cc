@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "google/protobuf/util/json_util.h"
 #include "solver/acceleration.h"
 #include "solver/units.h"
@@ -370,9 +371,8 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
         StrCat("constraint: model '", spec.model(), "' has no constraint function of its own"));
   }
 
-  absl::StatusOr<SolverSettings> settings = SettingsFromSpec(spec.solver(), p.model_constraint);
-  if (!settings.ok()) return settings.status();
-  p.settings = *std::move(settings);
+  ASSIGN_OR_RETURN(SolverSettings settings, SettingsFromSpec(spec.solver(), p.model_constraint));
+  p.settings = std::move(settings);
   const SolverSettings& s = p.settings;
 
   const uint64_t need = MinimumSolverMemory(p);

@@ -1,18 +1,17 @@
 #include "apps/viabsim/remote_kernel_oracle.h"
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 
 namespace viab::sim {
 
 absl::StatusOr<std::unique_ptr<RemoteKernelOracle>> RemoteKernelOracle::Connect(
     const client::ClientOptions& options, const std::string& kernel_name) {
   std::unique_ptr<RemoteKernelOracle> o(new RemoteKernelOracle);
-  absl::StatusOr<std::unique_ptr<client::ViabClient>> c = client::ViabClient::Connect(options);
-  if (!c.ok()) return c.status();
-  o->client_ = *std::move(c);
-  absl::StatusOr<v1::KernelInfo> info = o->client_->GetKernel(kernel_name);
-  if (!info.ok()) return info.status();
-  for (const v1::AxisInfo& a : info->axes()) {
+  ASSIGN_OR_RETURN(std::unique_ptr<client::ViabClient> c, client::ViabClient::Connect(options));
+  o->client_ = std::move(c);
+  ASSIGN_OR_RETURN(v1::KernelInfo info, o->client_->GetKernel(kernel_name));
+  for (const v1::AxisInfo& a : info.axes()) {
     o->states_.push_back({a.name(), a.unit()});
     o->lower_.push_back(a.lower());
     o->upper_.push_back(a.upper());
@@ -52,18 +51,17 @@ absl::StatusOr<FeedbackResult> RemoteKernelOracle::Feedback(absl::Span<const dou
   q.controls = controls.all_values();
   if (disturbances != nullptr) q.disturbances = disturbances->all_values();
   if (policy != nullptr) q.policy = FeedbackPolicyToProto(*policy);
-  absl::StatusOr<std::vector<client::FeedbackAnswer>> a = stream_->Query({q});
-  if (!a.ok()) return a.status();
-  if (a->size() != 1) return absl::InternalError("Feedback: expected one answer");
+  ASSIGN_OR_RETURN(std::vector<client::FeedbackAnswer> a, stream_->Query({q}));
+  if (a.size() != 1) return absl::InternalError("Feedback: expected one answer");
   FeedbackResult r;
-  r.u = (*a)[0].u;
-  r.v = (*a)[0].v;
-  r.value = (*a)[0].value;
-  r.minmax = (*a)[0].minmax;
-  r.maxmin = (*a)[0].maxmin;
-  r.lookahead_max = (*a)[0].lookahead_max;
-  r.tied_controls = (*a)[0].tied_controls;
-  r.overriding = (*a)[0].overriding;
+  r.u = a[0].u;
+  r.v = a[0].v;
+  r.value = a[0].value;
+  r.minmax = a[0].minmax;
+  r.maxmin = a[0].maxmin;
+  r.lookahead_max = a[0].lookahead_max;
+  r.tied_controls = a[0].tied_controls;
+  r.overriding = a[0].overriding;
   return r;
 }
 

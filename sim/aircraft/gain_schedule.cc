@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/file.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/linear_model.h"
 #include "sim/aircraft/trim.h"
 
@@ -106,9 +107,8 @@ absl::StatusOr<GainSchedule> GainSchedule::Build(const Aircraft& aircraft,
   out.speeds_ = design.speeds;
   for (double h : design.altitudes) {
     for (double v : design.speeds) {
-      absl::StatusOr<GainNode> node = DesignNode(aircraft, design, h, v);
-      if (!node.ok()) return node.status();
-      out.nodes_.push_back(*node);
+      ASSIGN_OR_RETURN(GainNode node, DesignNode(aircraft, design, h, v));
+      out.nodes_.push_back(node);
     }
   }
   return out;

@@ -4,7 +4,7 @@ add_library(viab_ndi STATIC ndi.cc autopilot.cc)
 viab_target_includes(viab_ndi sim/control)  # but closed_loop.h, viab_ndi_closed_loop's
 target_link_libraries(viab_ndi
   PUBLIC viab_aircraft viab_sim_blocks viab_eigen absl::status absl::statusor
-  PRIVATE viab_warnings viab_optimise)
+  PRIVATE viab_base viab_warnings viab_optimise)
 
 # Plant + controller with perfect measurements (step responses, tests, plots).
 add_library(viab_ndi_closed_loop STATIC closed_loop.cc)

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "absl/status/status.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/aerodynamics.h"
 #include "sim/aircraft/atmosphere.h"
 #include "sim/aircraft/frames.h"
@@ -81,21 +82,17 @@ absl::StatusOr<NdiController> NdiController::Create(const aircraft::Aircraft& ai
   }
   const double dt = 1.0 / options.rate_hz;
   const aircraft::SurfaceLimits& l = aircraft.limits;
-  absl::StatusOr<Actuator> aileron = ModelActuator(-l.aileron_max, l.aileron_max, options, dt);
-  if (!aileron.ok()) return aileron.status();
-  absl::StatusOr<Actuator> elevator = ModelActuator(l.elevator_min, l.elevator_max, options, dt);
-  if (!elevator.ok()) return elevator.status();
-  absl::StatusOr<Actuator> rudder = ModelActuator(-l.rudder_max, l.rudder_max, options, dt);
-  if (!rudder.ok()) return rudder.status();
-  return NdiController(aircraft, std::move(schedule), options, *std::move(aileron),
-                       *std::move(elevator), *std::move(rudder));
+  ASSIGN_OR_RETURN(Actuator aileron, ModelActuator(-l.aileron_max, l.aileron_max, options, dt));
+  ASSIGN_OR_RETURN(Actuator elevator, ModelActuator(l.elevator_min, l.elevator_max, options, dt));
+  ASSIGN_OR_RETURN(Actuator rudder, ModelActuator(-l.rudder_max, l.rudder_max, options, dt));
+  return NdiController(aircraft, std::move(schedule), options, std::move(aileron),
+                       std::move(elevator), std::move(rudder));
 }
 
 absl::StatusOr<NdiController> NdiController::Create(const aircraft::Aircraft& aircraft,
                                                     const NdiOptions& options) {
-  absl::StatusOr<aircraft::GainSchedule> schedule = aircraft::GainSchedule::Build(aircraft);
-  if (!schedule.ok()) return schedule.status();
-  return Create(aircraft, *std::move(schedule), options);
+  ASSIGN_OR_RETURN(aircraft::GainSchedule schedule, aircraft::GainSchedule::Build(aircraft));
+  return Create(aircraft, std::move(schedule), options);
 }
 
 aircraft::ControlSurfaces NdiController::estimated_surfaces() const {

@@ -105,9 +105,8 @@ absl::StatusOr<BestTrim> FindBestTrim(KernelOracle& kernel, const aircraft::Airc
       x.alpha_k = trim.alpha;
       x.delta_t = trim.delta_t;
       const std::array<double, 7> c = KernelCoordinates(x);
-      absl::StatusOr<double> value = kernel.Value(c);
-      if (!value.ok()) return value.status();
-      if (!best || *value < best->value) best = BestTrim{h, v, *value};
+      ASSIGN_OR_RETURN(double value, kernel.Value(c));
+      if (!best || value < best->value) best = BestTrim{h, v, value};
     }
   }
   if (!best) {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 
 namespace viab {
 namespace {
@@ -24,9 +25,8 @@ absl::StatusOr<std::unique_ptr<ReducedAircraft>> ReducedAircraft::Create(const P
     return absl::InvalidArgumentError("parameters.gain_scale: must be > 0");
   }
   aircraft::Aircraft plane;
-  absl::StatusOr<aircraft::GainSchedule> schedule = aircraft::GainSchedule::Build(plane);
-  if (!schedule.ok()) return schedule.status();
-  return std::unique_ptr<ReducedAircraft>(new ReducedAircraft(*std::move(schedule), *p));
+  ASSIGN_OR_RETURN(aircraft::GainSchedule schedule, aircraft::GainSchedule::Build(plane));
+  return std::unique_ptr<ReducedAircraft>(new ReducedAircraft(std::move(schedule), *p));
 }
 
 ReducedAircraft::ReducedAircraft(aircraft::GainSchedule schedule, const Parameters& p)
@@ -85,9 +85,8 @@ absl::Status RegisterAircraftModels(ModelRegistry& registry) {
   return registry.Register(
       {"reduced_aircraft", "the paper's 7-state reduced transport aircraft (eqs. 14-32)",
        [](const Parameters& p) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
-         absl::StatusOr<std::unique_ptr<ReducedAircraft>> m = ReducedAircraft::Create(p);
-         if (!m.ok()) return m.status();
-         return std::unique_ptr<Dynamics>(std::move(*m));
+         ASSIGN_OR_RETURN(std::unique_ptr<ReducedAircraft> m, ReducedAircraft::Create(p));
+         return std::unique_ptr<Dynamics>(std::move(m));
        }});
 }
 

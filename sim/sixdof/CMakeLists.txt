@@ -4,4 +4,4 @@ add_library(viab_sixdof STATIC plant.cc)
 viab_target_includes(viab_sixdof sim/sixdof)
 target_link_libraries(viab_sixdof
   PUBLIC viab_aircraft viab_sim_blocks viab_eigen absl::status absl::statusor
-  PRIVATE viab_warnings viab_optimise)
+  PRIVATE viab_base viab_warnings viab_optimise)

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "absl/status/status.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/atmosphere.h"
 #include "sim/aircraft/propulsion.h"
 
@@ -67,15 +68,12 @@ absl::StatusOr<AircraftPlant> AircraftPlant::Create(const aircraft::Aircraft& ai
   configs.aileron.initial_position = surfaces.aileron;
   configs.elevator.initial_position = surfaces.elevator;
   configs.rudder.initial_position = surfaces.rudder;
-  absl::StatusOr<Actuator> aileron = Actuator::Create(configs.aileron);
-  if (!aileron.ok()) return aileron.status();
-  absl::StatusOr<Actuator> elevator = Actuator::Create(configs.elevator);
-  if (!elevator.ok()) return elevator.status();
-  absl::StatusOr<Actuator> rudder = Actuator::Create(configs.rudder);
-  if (!rudder.ok()) return rudder.status();
+  ASSIGN_OR_RETURN(Actuator aileron, Actuator::Create(configs.aileron));
+  ASSIGN_OR_RETURN(Actuator elevator, Actuator::Create(configs.elevator));
+  ASSIGN_OR_RETURN(Actuator rudder, Actuator::Create(configs.rudder));
 
-  AircraftPlant plant(aircraft, options, *std::move(aileron), *std::move(elevator),
-                      *std::move(rudder));
+  AircraftPlant plant(aircraft, options, std::move(aileron), std::move(elevator),
+                      std::move(rudder));
   plant.position_o_ = initial.position_o;
   plant.velocity_b_ = initial.velocity_b;
   plant.omega_b_ = initial.omega_b;

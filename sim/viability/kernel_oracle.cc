@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "solver/kernel_io.h"
 
 namespace viab::sim {
@@ -12,19 +13,17 @@ absl::StatusOr<std::vector<double>> KernelOracle::Values(
   std::vector<double> out;
   out.reserve(states.size());
   for (const std::vector<double>& x : states) {
-    absl::StatusOr<double> v = Value(x);
-    if (!v.ok()) return v.status();
-    out.push_back(*v);
+    ASSIGN_OR_RETURN(double v, Value(x));
+    out.push_back(v);
   }
   return out;
 }
 
 absl::StatusOr<std::unique_ptr<LocalKernelOracle>> LocalKernelOracle::Open(
     const std::string& path, const ModelRegistry& registry) {
-  absl::StatusOr<Kernel> kernel = ReadKernel(path);
-  if (!kernel.ok()) return kernel.status();
+  ASSIGN_OR_RETURN(Kernel kernel, ReadKernel(path));
   absl::StatusOr<std::unique_ptr<LocalKernelOracle>> oracle =
-      FromKernel(*std::move(kernel), registry);
+      FromKernel(std::move(kernel), registry);
   if (oracle.ok()) (*oracle)->describe_ = absl::StrCat("file ", path);
   return oracle;
 }

@@ -163,20 +163,19 @@ absl::StatusOr<ViabilityDecision> ViabilityController::Decide(
       CurrentLowerUpper(config_.delta_t_lower, x[6], config_.delta_t_upper),
   });
   const FeedbackPolicy policy = Policy(inputs);
-  absl::StatusOr<FeedbackResult> r = kernel_->Feedback(x, config_.tau, controls, nullptr, &policy);
-  if (!r.ok()) return r.status();
-  overriding_ = r->overriding;
+  ASSIGN_OR_RETURN(FeedbackResult r, kernel_->Feedback(x, config_.tau, controls, nullptr, &policy));
+  overriding_ = r.overriding;
   ViabilityDecision d;
-  d.alpha_k_c = r->u[0] * kDeg;
-  d.beta_k_c = r->u[1] * kDeg;
-  d.mu_k_c = r->u[2] * kDeg;
-  d.delta_t_c = r->u[3] / 100.0;
-  d.worst_wind_b = aircraft::Vec3(r->v[0], r->v[1], r->v[2]);
-  d.value = r->value;
-  d.minmax = r->minmax;
-  d.lookahead_max = r->lookahead_max;
-  d.tied_controls = r->tied_controls;
-  d.overriding = r->overriding;
+  d.alpha_k_c = r.u[0] * kDeg;
+  d.beta_k_c = r.u[1] * kDeg;
+  d.mu_k_c = r.u[2] * kDeg;
+  d.delta_t_c = r.u[3] / 100.0;
+  d.worst_wind_b = aircraft::Vec3(r.v[0], r.v[1], r.v[2]);
+  d.value = r.value;
+  d.minmax = r.minmax;
+  d.lookahead_max = r.lookahead_max;
+  d.tied_controls = r.tied_controls;
+  d.overriding = r.overriding;
   return d;
 }
 

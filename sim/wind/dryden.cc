@@ -4,6 +4,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "base/status_macros.h"
 #include "sim/aircraft/eigen.h"
 
 namespace viab::sim {
@@ -47,21 +48,20 @@ absl::StatusOr<DrydenTurbulence> DrydenTurbulence::Create(const DrydenConfig& co
     return absl::InvalidArgumentError("Dryden: sigma must be finite and >= 0, got " +
                                       std::to_string(config.sigma));
   }
-  absl::StatusOr<DrydenScaleLengths> lengths = DrydenScaleLengthsForAltitude(config.altitude);
-  if (!lengths.ok()) return lengths.status();
+  ASSIGN_OR_RETURN(DrydenScaleLengths lengths, DrydenScaleLengthsForAltitude(config.altitude));
 
-  DrydenTurbulence turbulence(config, *lengths);
-  const double a = std::exp(-config.airspeed * config.dt / lengths->l_u);
+  DrydenTurbulence turbulence(config, lengths);
+  const double a = std::exp(-config.airspeed * config.dt / lengths.l_u);
   turbulence.a_u_ = a;
   // 1 - a^2 via expm1 keeps the noise gain accurate when V dt / L_u is tiny.
   turbulence.b_u_ =
-      config.sigma * std::sqrt(-std::expm1(-2.0 * config.airspeed * config.dt / lengths->l_u));
+      config.sigma * std::sqrt(-std::expm1(-2.0 * config.airspeed * config.dt / lengths.l_u));
 
   absl::StatusOr<SecondOrderChannel> v =
-      MakeSecondOrderChannel(config.sigma, lengths->l_v, config.airspeed, config.dt);
+      MakeSecondOrderChannel(config.sigma, lengths.l_v, config.airspeed, config.dt);
   if (!v.ok()) return v.status();
   absl::StatusOr<SecondOrderChannel> w =
-      MakeSecondOrderChannel(config.sigma, lengths->l_w, config.airspeed, config.dt);
+      MakeSecondOrderChannel(config.sigma, lengths.l_w, config.airspeed, config.dt);
   if (!w.ok()) return w.status();
   turbulence.v_ = *v;
   turbulence.w_ = *w;

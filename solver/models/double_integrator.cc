@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/status_macros.h"
 #include "solver/models/examples.h"
 
 namespace viab {
@@ -58,8 +59,7 @@ absl::Status RegisterDoubleIntegrator(ModelRegistry& registry) {
   return registry.Register(
       {"double_integrator", "x' = y, y' = u + v; kernel known in closed form",
        [](const Parameters& given) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
-         absl::StatusOr<Parameters> p = MergeParameters("double_integrator", {}, given);
-         if (!p.ok()) return p.status();
+         ASSIGN_OR_RETURN(Parameters p, MergeParameters("double_integrator", {}, given));
          return std::unique_ptr<Dynamics>(new DoubleIntegrator());
        }});
 }
