@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/slice.h"
@@ -243,13 +244,12 @@ grpc::Status KernelServiceImpl::Value(grpc::ServerContext* context, const v1::Va
 absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
                                            const v1::FeedbackRequest& request,
                                            v1::FeedbackResponse* response) const {
-  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
-      Lookup(*store_, request.kernel(), "kernel");
-  if (!lk.ok()) return lk.status();
+  ASSIGN_OR_RETURN(std::shared_ptr<const LoadedKernel> lk,
+                   Lookup(*store_, request.kernel(), "kernel"));
   if (absl::Status s = CheckBatch(request.queries_size(), max_batch_, "queries"); !s.ok()) {
     return s;
   }
-  const LoadedKernel& l = **lk;
+  const LoadedKernel& l = *lk;
   const int dims = l.kernel.grid.dims();
   response->set_tag(request.tag());
   for (int i = 0; i < request.queries_size(); ++i) {
@@ -269,12 +269,11 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
     }
     const v1::FeedbackQuery& q = request.queries(i);
     const std::string field = absl::StrCat("queries[", i, "]");
-    absl::StatusOr<std::optional<CandidateSet>> u =
-        ReadCandidates(q.controls(), l.model->controls(), field + ".controls");
-    if (!u.ok()) return u.status();
-    absl::StatusOr<std::optional<CandidateSet>> v =
-        ReadCandidates(q.disturbances(), l.model->disturbances(), field + ".disturbances");
-    if (!v.ok()) return v.status();
+    ASSIGN_OR_RETURN(std::optional<CandidateSet> u,
+                     ReadCandidates(q.controls(), l.model->controls(), field + ".controls"));
+    ASSIGN_OR_RETURN(
+        std::optional<CandidateSet> v,
+        ReadCandidates(q.disturbances(), l.model->disturbances(), field + ".disturbances"));
     std::optional<FeedbackPolicy> policy;
     if (q.has_policy()) {
       absl::StatusOr<FeedbackPolicy> p = FeedbackPolicyFromProto(q.policy());
@@ -284,8 +283,8 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
       policy = *std::move(p);
     }
     absl::StatusOr<FeedbackResult> r =
-        ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(), *u ? &**u : nullptr,
-                        *v ? &**v : nullptr, policy ? &*policy : nullptr);
+        ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(), u ? &*u : nullptr,
+                        v ? &*v : nullptr, policy ? &*policy : nullptr);
     if (!r.ok()) {
       return absl::Status(r.status().code(), absl::StrCat(field, ": ", r.status().message()));
     }

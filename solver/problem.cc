@@ -77,9 +77,8 @@ absl::StatusOr<CandidateSet> BuildSet(
   std::vector<std::vector<double>> values;
   int64_t product = 1;
   for (int j = 0; j < given.size(); ++j) {
-    absl::StatusOr<std::vector<double>> v =
-        BuildCandidates(StrCat(field, "[", j, "]"), given[j], vars[j]);
-    if (!v.ok()) return v.status();
+    ASSIGN_OR_RETURN(std::vector<double> v,
+                     BuildCandidates(StrCat(field, "[", j, "]"), given[j], vars[j]));
     if (given[j].hold()) {
       if (model == nullptr) {
         return InvalidArgumentError(
@@ -89,14 +88,14 @@ absl::StatusOr<CandidateSet> BuildSet(
         return InvalidArgumentError(StrCat(field, "[", j, "].hold: model '", model_name,
                                            "' has no state that ", vars[j].name, " holds"));
       }
-      v->push_back(kHold);
+      v.push_back(kHold);
     }
-    product *= static_cast<int64_t>(v->size());
+    product *= static_cast<int64_t>(v.size());
     if (product > kMaxCandidates) {
       return InvalidArgumentError(
           StrCat(field, ": the Cartesian product has over ", kMaxCandidates, " combinations"));
     }
-    values.push_back(*std::move(v));
+    values.push_back(std::move(v));
   }
   return CandidateSet(std::move(values));
 }
@@ -353,14 +352,12 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (!grid.ok()) return grid.status();
   p.grid = *std::move(grid);
 
-  absl::StatusOr<CandidateSet> controls =
-      BuildSet("controls", spec.controls(), m.controls(), &m, spec.model());
-  if (!controls.ok()) return controls.status();
-  p.controls = *std::move(controls);
-  absl::StatusOr<CandidateSet> disturbances =
-      BuildSet("disturbances", spec.disturbances(), m.disturbances(), nullptr, spec.model());
-  if (!disturbances.ok()) return disturbances.status();
-  p.disturbances = *std::move(disturbances);
+  ASSIGN_OR_RETURN(CandidateSet controls,
+                   BuildSet("controls", spec.controls(), m.controls(), &m, spec.model()));
+  p.controls = std::move(controls);
+  ASSIGN_OR_RETURN(CandidateSet disturbances, BuildSet("disturbances", spec.disturbances(),
+                                                       m.disturbances(), nullptr, spec.model()));
+  p.disturbances = std::move(disturbances);
 
   // Hold candidates resolve inside the model, so that every scheme evaluates them alike.
   if (p.controls.has_hold()) p.model = std::make_shared<HoldingDynamics>(p.model, p.controls);

@@ -16,10 +16,9 @@ absl::StatusOr<std::unique_ptr<RemoteKernelOracle>> RemoteKernelOracle::Connect(
     o->lower_.push_back(a.lower());
     o->upper_.push_back(a.upper());
   }
-  absl::StatusOr<std::unique_ptr<client::FeedbackStream>> s =
-      o->client_->OpenFeedbackStream(kernel_name);
-  if (!s.ok()) return s.status();
-  o->stream_ = *std::move(s);
+  ASSIGN_OR_RETURN(std::unique_ptr<client::FeedbackStream> s,
+                   o->client_->OpenFeedbackStream(kernel_name));
+  o->stream_ = std::move(s);
   o->name_ = kernel_name;
   o->describe_ = absl::StrCat("kernel '", kernel_name, "' on viabd at ", options.target);
   return o;

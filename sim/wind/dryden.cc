@@ -57,14 +57,12 @@ absl::StatusOr<DrydenTurbulence> DrydenTurbulence::Create(const DrydenConfig& co
   turbulence.b_u_ =
       config.sigma * std::sqrt(-std::expm1(-2.0 * config.airspeed * config.dt / lengths.l_u));
 
-  absl::StatusOr<SecondOrderChannel> v =
-      MakeSecondOrderChannel(config.sigma, lengths.l_v, config.airspeed, config.dt);
-  if (!v.ok()) return v.status();
-  absl::StatusOr<SecondOrderChannel> w =
-      MakeSecondOrderChannel(config.sigma, lengths.l_w, config.airspeed, config.dt);
-  if (!w.ok()) return w.status();
-  turbulence.v_ = *v;
-  turbulence.w_ = *w;
+  ASSIGN_OR_RETURN(SecondOrderChannel v,
+                   MakeSecondOrderChannel(config.sigma, lengths.l_v, config.airspeed, config.dt));
+  ASSIGN_OR_RETURN(SecondOrderChannel w,
+                   MakeSecondOrderChannel(config.sigma, lengths.l_w, config.airspeed, config.dt));
+  turbulence.v_ = v;
+  turbulence.w_ = w;
 
   // Start every channel in its stationary distribution so that the very first samples already
   // have standard deviation sigma (a zero start would need several L/V to settle).
