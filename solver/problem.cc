@@ -335,9 +335,8 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (spec.model().empty()) return InvalidArgumentError("model: missing (the model's name)");
   p.model_name = spec.model();
   for (const auto& [k, v] : spec.parameters()) p.parameters[k] = v;
-  absl::StatusOr<std::unique_ptr<Dynamics>> model = registry.Create(spec.model(), p.parameters);
-  if (!model.ok()) return model.status();
-  p.model = std::shared_ptr<const Dynamics>(std::move(*model));
+  ASSIGN_OR_RETURN(std::unique_ptr<Dynamics> model, registry.Create(spec.model(), p.parameters));
+  p.model = std::shared_ptr<const Dynamics>(std::move(model));
   const Dynamics& m = *p.model;
 
   const auto& states = m.states();
@@ -348,9 +347,7 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (states.size() > kMaxStates) {
     return InvalidArgumentError(StrCat("axes: at most ", kMaxStates, " states are supported"));
   }
-  absl::StatusOr<Grid> grid = GridFromSpec(spec, m);
-  if (!grid.ok()) return grid.status();
-  p.grid = *std::move(grid);
+  ASSIGN_OR_RETURN(p.grid, GridFromSpec(spec, m));
 
   ASSIGN_OR_RETURN(CandidateSet controls,
                    BuildSet("controls", spec.controls(), m.controls(), &m, spec.model()));

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "solver/discriminating_scheme.h"
 #include "solver/finite_differences.h"
 #include "solver/scheme.h"
@@ -60,10 +61,9 @@ class ReferenceScheme : public Scheme {
     // fixed point), so that it can check the fast scheme's local solves.
     if (p_.settings.time_step != TimeStepKind::kLocalCfl &&
         p_.settings.time_step != TimeStepKind::kLocalSolve) {
-      absl::StatusOr<UniformStep> step = ChooseUniformStep(p_.settings, min_step);
-      if (!step.ok()) return step.status();
-      std::fill(delta_.begin(), delta_.end(), step->delta);
-      horizon_steps_ = step->steps;
+      ASSIGN_OR_RETURN(const UniformStep step, ChooseUniformStep(p_.settings, min_step));
+      std::fill(delta_.begin(), delta_.end(), step.delta);
+      horizon_steps_ = step.steps;
     }
     if (initial != nullptr) {
       if (static_cast<int64_t>(initial->size()) != size) {

@@ -11,7 +11,7 @@ add_library(viab_ndi_closed_loop STATIC closed_loop.cc)
 viab_target_includes(viab_ndi_closed_loop sim/control/closed_loop.h)
 target_link_libraries(viab_ndi_closed_loop
   PUBLIC viab_ndi viab_sixdof
-  PRIVATE viab_warnings viab_optimise)
+  PRIVATE viab_base viab_warnings viab_optimise)
 
 add_executable(viab_plot_ndi_steps ../tools/plot_ndi_steps.cc)
 target_link_libraries(viab_plot_ndi_steps

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "absl/status/status.h"
+#include "base/status_macros.h"
 
 namespace viab::sim {
 
@@ -21,21 +22,19 @@ NdiMeasurement PerfectMeasurement(const AircraftPlant& plant) {
 absl::StatusOr<ClosedLoop> ClosedLoop::CreateTrimmed(const aircraft::Aircraft& aircraft, double h,
                                                      double v_k, aircraft::GainSchedule schedule,
                                                      const ClosedLoopOptions& options) {
-  absl::StatusOr<AircraftPlant> plant =
-      AircraftPlant::CreateTrimmed(aircraft, h, v_k, 0.0, options.plant);
-  if (!plant.ok()) return plant.status();
-  absl::StatusOr<NdiController> controller =
-      NdiController::Create(aircraft, std::move(schedule), options.ndi);
-  if (!controller.ok()) return controller.status();
-  const double ratio = controller->period() / plant->dt();
+  ASSIGN_OR_RETURN(AircraftPlant plant,
+                   AircraftPlant::CreateTrimmed(aircraft, h, v_k, 0.0, options.plant));
+  ASSIGN_OR_RETURN(NdiController controller,
+                   NdiController::Create(aircraft, std::move(schedule), options.ndi));
+  const double ratio = controller.period() / plant.dt();
   const int steps = static_cast<int>(std::lround(ratio));
   if (steps < 1 || std::abs(ratio - steps) > 1e-6 * ratio) {
-    return absl::InvalidArgumentError("ClosedLoop: the plant dt " + std::to_string(plant->dt()) +
+    return absl::InvalidArgumentError("ClosedLoop: the plant dt " + std::to_string(plant.dt()) +
                                       " s must divide the controller period " +
-                                      std::to_string(controller->period()) + " s");
+                                      std::to_string(controller.period()) + " s");
   }
-  controller->Reset(PerfectMeasurement(*plant), plant->surfaces());
-  ClosedLoop loop(*std::move(plant), *std::move(controller), steps);
+  controller.Reset(PerfectMeasurement(plant), plant.surfaces());
+  ClosedLoop loop(std::move(plant), std::move(controller), steps);
   loop.held_ = loop.plant_.initial_command();
   const aircraft::ReducedState x = loop.plant_.ReducedView();
   loop.trim_command_ = {x.alpha_k, 0.0, 0.0, x.delta_t};

@@ -30,17 +30,16 @@ absl::StatusOr<std::unique_ptr<LocalKernelOracle>> LocalKernelOracle::Open(
 
 absl::StatusOr<std::unique_ptr<LocalKernelOracle>> LocalKernelOracle::FromKernel(
     Kernel kernel, const ModelRegistry& registry) {
-  absl::StatusOr<std::unique_ptr<Dynamics>> model =
-      registry.Create(kernel.model, kernel.parameters);
-  if (!model.ok()) return model.status();
-  if (static_cast<int>((*model)->states().size()) != kernel.grid.dims()) {
+  ASSIGN_OR_RETURN(std::unique_ptr<Dynamics> model,
+                   registry.Create(kernel.model, kernel.parameters));
+  if (static_cast<int>(model->states().size()) != kernel.grid.dims()) {
     return absl::InvalidArgumentError(absl::StrCat("kernel '", kernel.name, "': model ",
-                                                   kernel.model, " has ", (*model)->states().size(),
+                                                   kernel.model, " has ", model->states().size(),
                                                    " states, the grid ", kernel.grid.dims()));
   }
   std::string describe = absl::StrCat("kernel '", kernel.name, "'");
   return std::unique_ptr<LocalKernelOracle>(
-      new LocalKernelOracle(std::move(kernel), *std::move(model), std::move(describe)));
+      new LocalKernelOracle(std::move(kernel), std::move(model), std::move(describe)));
 }
 
 absl::StatusOr<double> LocalKernelOracle::Value(absl::Span<const double> x) {
