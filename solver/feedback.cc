@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "solver/name_table.h"
 
 namespace viab {
 namespace {
@@ -147,25 +148,18 @@ std::vector<double> ClampedNominal(const FeedbackPolicy& policy, const Candidate
 
 }  // namespace
 
+namespace {
+constexpr NameTable<FeedbackRule, 3> kFeedbackRules{
+    {{FeedbackRule::kPlain, "plain"},
+     {FeedbackRule::kLookahead, "lookahead"},
+     {FeedbackRule::kSafetyFilter, "safety-filter"}}};
+}  // namespace
+
 absl::StatusOr<FeedbackRule> ParseFeedbackRule(absl::string_view text) {
-  if (text == "plain") return FeedbackRule::kPlain;
-  if (text == "lookahead") return FeedbackRule::kLookahead;
-  if (text == "safety-filter") return FeedbackRule::kSafetyFilter;
-  return absl::InvalidArgumentError(
-      absl::StrCat("feedback rule '", text, "': expected plain, lookahead or safety-filter"));
+  return kFeedbackRules.Parse(text, "feedback rule");
 }
 
-std::string FeedbackRuleName(FeedbackRule rule) {
-  switch (rule) {
-    case FeedbackRule::kPlain:
-      return "plain";
-    case FeedbackRule::kLookahead:
-      return "lookahead";
-    case FeedbackRule::kSafetyFilter:
-      return "safety-filter";
-  }
-  return "plain";
-}
+std::string FeedbackRuleName(FeedbackRule rule) { return kFeedbackRules.Name(rule); }
 
 absl::StatusOr<FeedbackPolicy> FeedbackPolicyFromProto(const v1::FeedbackPolicy& in) {
   FeedbackPolicy out;

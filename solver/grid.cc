@@ -1,27 +1,19 @@
 #include "solver/grid.h"
 
-#include "absl/strings/str_cat.h"
+#include "solver/name_table.h"
 
 namespace viab {
 
-const char* BoundaryName(Boundary b) {
-  switch (b) {
-    case Boundary::kNotViable:
-      return "not_viable";
-    case Boundary::kPeriodic:
-      return "periodic";
-    case Boundary::kExtrapolate:
-      return "extrapolate";
-  }
-  return "?";
-}
+namespace {
+constexpr NameTable<Boundary, 3> kBoundaries{{{Boundary::kNotViable, "not_viable"},
+                                              {Boundary::kPeriodic, "periodic"},
+                                              {Boundary::kExtrapolate, "extrapolate"}}};
+}  // namespace
+
+const char* BoundaryName(Boundary b) { return kBoundaries.Name(b); }
 
 absl::StatusOr<Boundary> ParseBoundaryName(absl::string_view name) {
-  for (Boundary b : {Boundary::kNotViable, Boundary::kPeriodic, Boundary::kExtrapolate}) {
-    if (name == BoundaryName(b)) return b;
-  }
-  return absl::InvalidArgumentError(
-      absl::StrCat("boundary '", name, "': expected not_viable, periodic or extrapolate"));
+  return kBoundaries.Parse(name, "boundary");
 }
 
 Grid::Grid(std::vector<GridAxis> axes) : axes_(std::move(axes)) {

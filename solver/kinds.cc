@@ -1,56 +1,33 @@
 #include "solver/kinds.h"
 
-#include <string>
-
-#include "absl/strings/str_cat.h"
+#include "solver/name_table.h"
 
 namespace viab {
 namespace {
 
-// One table per kind, so a name and its parse cannot drift apart.
-template <typename Kind, size_t N>
-struct Names {
-  std::pair<Kind, const char*> entries[N];
-
-  const char* Name(Kind k) const {
-    for (const auto& [kind, name] : entries) {
-      if (kind == k) return name;
-    }
-    return "?";
-  }
-  absl::StatusOr<Kind> Parse(absl::string_view name, const char* what) const {
-    std::string known;
-    for (const auto& [kind, n] : entries) {
-      if (name == n) return kind;
-      absl::StrAppend(&known, known.empty() ? "" : ", ", n);
-    }
-    return absl::InvalidArgumentError(absl::StrCat(what, " '", name, "': expected one of ", known));
-  }
-};
-
-constexpr Names<SchemeKind, 2> kSchemes{
+constexpr NameTable<SchemeKind, 2> kSchemes{
     {{SchemeKind::kFast, "fast"}, {SchemeKind::kReference, "reference"}}};
-constexpr Names<TimeStepKind, 5> kTimeSteps{{{TimeStepKind::kLocalCfl, "local_cfl"},
-                                             {TimeStepKind::kGlobalCfl, "global_cfl"},
-                                             {TimeStepKind::kFixed, "fixed"},
-                                             {TimeStepKind::kLocalSolve, "local_solve"},
-                                             {TimeStepKind::kPreset, "preset"}}};
-constexpr Names<AlgorithmKind, 3> kAlgorithms{{{AlgorithmKind::kUpwind, "upwind"},
-                                               {AlgorithmKind::kOuter, "outer"},
-                                               {AlgorithmKind::kInner, "inner"}}};
-constexpr Names<Soundness, 3> kSoundness{
+constexpr NameTable<TimeStepKind, 5> kTimeSteps{{{TimeStepKind::kLocalCfl, "local_cfl"},
+                                                 {TimeStepKind::kGlobalCfl, "global_cfl"},
+                                                 {TimeStepKind::kFixed, "fixed"},
+                                                 {TimeStepKind::kLocalSolve, "local_solve"},
+                                                 {TimeStepKind::kPreset, "preset"}}};
+constexpr NameTable<AlgorithmKind, 3> kAlgorithms{{{AlgorithmKind::kUpwind, "upwind"},
+                                                   {AlgorithmKind::kOuter, "outer"},
+                                                   {AlgorithmKind::kInner, "inner"}}};
+constexpr NameTable<Soundness, 3> kSoundness{
     {{Soundness::kNone, "none"}, {Soundness::kOuter, "outer"}, {Soundness::kInner, "inner"}}};
-constexpr Names<AccelerationKind, 2> kAccelerations{
+constexpr NameTable<AccelerationKind, 2> kAccelerations{
     {{AccelerationKind::kNone, "none"},
      {AccelerationKind::kTailExtrapolation, "tail_extrapolation"}}};
-constexpr Names<StopReason, 8> kStopReasons{{{StopReason::kNone, ""},
-                                             {StopReason::kConverged, "converged"},
-                                             {StopReason::kFixedPoint, "fixed_point"},
-                                             {StopReason::kMaxIterations, "max_iterations"},
-                                             {StopReason::kMaxWallTime, "max_wall_time"},
-                                             {StopReason::kHorizon, "horizon"},
-                                             {StopReason::kInterrupted, "interrupted"},
-                                             {StopReason::kCheckpoint, "checkpoint"}}};
+constexpr NameTable<StopReason, 8> kStopReasons{{{StopReason::kNone, ""},
+                                                 {StopReason::kConverged, "converged"},
+                                                 {StopReason::kFixedPoint, "fixed_point"},
+                                                 {StopReason::kMaxIterations, "max_iterations"},
+                                                 {StopReason::kMaxWallTime, "max_wall_time"},
+                                                 {StopReason::kHorizon, "horizon"},
+                                                 {StopReason::kInterrupted, "interrupted"},
+                                                 {StopReason::kCheckpoint, "checkpoint"}}};
 
 }  // namespace
 
