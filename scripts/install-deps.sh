@@ -13,6 +13,8 @@ packages=(
   libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev libomp-dev
   podman runc catatonit
+  prometheus-cpp-dev qemu-user debootstrap dpkg-dev
+  python3-grpcio python3-protobuf python3-matplotlib
 )
 
 missing=()
