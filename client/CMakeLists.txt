@@ -11,3 +11,4 @@ target_link_libraries(viab_client
 add_executable(viabctl viabctl.cc)
 target_link_libraries(viabctl PRIVATE viab_client viab_plot viab_base CLI11::CLI11 absl::strings
                                       absl::str_format viab_warnings)
+add_subdirectory(python)  # the Python client package `viab` (stubs generated from proto/)
