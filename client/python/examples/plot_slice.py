@@ -109,8 +109,8 @@ def main(argv=None):
 
     label = {n: f"{n} [{u}]" if u else n for n, u in zip(names, units)}
     plot(args.output, args.kernel, x, y, v, label[args.x], label[args.y], fixed)
-    print(f"downloaded {args.kernel} ({size} bytes); slice {args.x} x {args.y} "
-          f"{v.shape[1]} x {v.shape[0]} nodes, {100 * float(np.mean(v <= 0)):.2f} % viable; "
+    print(f"downloaded {args.kernel} ({size} bytes); slice {args.x}-{args.y} "
+          f"({v.shape[1]} x {v.shape[0]} nodes), {100 * float(np.mean(v <= 0)):.2f} % viable; "
           f"written {args.output}")
     return 0
 
