@@ -81,5 +81,5 @@ set(VIAB_PYTHON_INSTALL_DIR lib/python3/dist-packages
     CACHE STRING "Where `cmake --install` puts the viab Python package (relative to the prefix)")
 install(DIRECTORY ${pkg} DESTINATION ${VIAB_PYTHON_INSTALL_DIR} COMPONENT python
         PATTERN __pycache__ EXCLUDE)
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/examples/plot_slice.py
-        DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/python COMPONENT python)
+install(PROGRAMS ${CMAKE_CURRENT_SOURCE_DIR}/examples/plot_slice.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/viab/examples/python COMPONENT python)
