@@ -79,6 +79,14 @@ class StreamImpl : public FeedbackStream {
       absl::Status s = FromGrpc(stream_->Finish());
       return s.ok() ? absl::UnavailableError("feedback stream: ended by the server") : s;
     }
+    if (response.tag() != tag_) {
+      return absl::InternalError(
+          absl::StrCat("feedback stream: answer for tag ", response.tag(), ", expected ", tag_));
+    }
+    // The server answered this request with an error; the stream stays open for the next.
+    if (response.has_error()) {
+      return viab::client::FromGrpc(response.error().code(), response.error().message());
+    }
     return ReadAnswers(response);
   }
 

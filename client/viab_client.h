@@ -60,6 +60,8 @@ absl::Status FromGrpc(int code, const std::string& message);
 
 // A FeedbackStream: one open bidirectional stream to one kernel, one response per request in
 // order, for a simulator's fixed-rate loop (no per-call setup). Not thread-safe: one per loop.
+// A query the server refuses (a bad state, an unknown kernel) returns the server's code and
+// message, and the stream stays open for the next one.
 class FeedbackStream {
  public:
   virtual ~FeedbackStream() = default;

@@ -316,11 +316,16 @@ grpc::Status KernelServiceImpl::FeedbackStream(
   while (stream->Read(&request)) {
     v1::FeedbackResponse response;
     absl::Status s = DoFeedback(context, request, &response);
-    // A bad request ends the stream with its status: the client learns which field at fault,
-    // and the order of responses to requests stays one to one.
+    if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
     if (!s.ok()) {
-      if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
-      return ToGrpc(s);
+      // A bad request is answered, not fatal: a simulator's loop keeps its stream (a NaN
+      // state in one step must not cost it the next), the responses stay one to one with the
+      // requests, and the tag in the answer and the message says which one failed.
+      response.Clear();
+      response.set_tag(request.tag());
+      response.mutable_error()->set_code(static_cast<int>(s.code()));
+      response.mutable_error()->set_message(
+          absl::StrCat("request tag ", request.tag(), ": ", s.message()));
     }
     if (!stream->Write(response)) break;
   }

@@ -121,8 +121,8 @@ TEST_F(ViabClientServerTest, DownloadIsWholeOrNothing) {
   }
 }
 
-// A stream answers in order until closed; after a bad message the stream reports the error
-// (the server ends it) and a closed stream refuses further queries.
+// A stream answers in order until closed, a bad message gets its error and the stream goes on,
+// and a closed stream refuses further queries.
 TEST_F(ViabClientServerTest, FeedbackStreamLifecycle) {
   absl::StatusOr<std::unique_ptr<FeedbackStream>> s = client_->OpenFeedbackStream("di");
   ASSERT_TRUE(s.ok()) << s.status();
@@ -133,14 +133,17 @@ TEST_F(ViabClientServerTest, FeedbackStreamLifecycle) {
     EXPECT_EQ((*r)[0].u.size(), 1u);
   }
   EXPECT_TRUE((*s)->Close().ok());
+  EXPECT_EQ((*s)->Query({{{0.0, 0.0}, 0.05, {}, {}}}).status().code(),
+            absl::StatusCode::kFailedPrecondition);
   absl::StatusOr<std::unique_ptr<FeedbackStream>> unknown = client_->OpenFeedbackStream("nope");
-  if (unknown.ok()) {
-    // The name is checked on the first message.
+  ASSERT_TRUE(unknown.ok()) << unknown.status();
+  // The name is checked with each message: every one is NOT_FOUND, and the stream stays open
+  // (a bad message is answered with its error, not the end of the stream).
+  for (int i = 0; i < 2; ++i) {
     EXPECT_EQ((*unknown)->Query({{{0.0, 0.0}, 0.05, {}, {}}}).status().code(),
               absl::StatusCode::kNotFound);
-  } else {
-    EXPECT_EQ(unknown.status().code(), absl::StatusCode::kNotFound);
   }
+  EXPECT_TRUE((*unknown)->Close().ok());
 }
 
 }  // namespace

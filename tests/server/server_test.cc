@@ -21,6 +21,7 @@
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
 #include "tests/solver/test_specs.h"
+#include "viab/v1/kernel_service.grpc.pb.h"
 #include "viab/v1/solve_service.grpc.pb.h"
 
 namespace viab {
@@ -265,11 +266,75 @@ TEST_F(ServerApi, FeedbackStreamAnswersInOrder) {
     EXPECT_DOUBLE_EQ((*r)[0].value, local_->Value(std::vector<double>{x, 0.0}));
   }
   EXPECT_TRUE((*stream)->Close().ok());
-  // A bad request ends the stream with its code.
+  // A bad message gets its own error through the client, and the stream goes on.
   auto bad = client_->OpenFeedbackStream("di");
   ASSERT_TRUE(bad.ok());
   auto r = (*bad)->Query({{{0.0}, 0.05, {}, {}}});
   EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  auto after = (*bad)->Query({{{0.5, 0.2}, 0.05, {}, {}}});
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_DOUBLE_EQ((*after)[0].value, local_->Value(std::vector<double>{0.5, 0.2}));
+  EXPECT_TRUE((*bad)->Close().ok());
+  ExpectServing();
+}
+
+// On the wire: one bad message in a stream is answered with an error that carries its tag
+// (and names the field), the stream stays open, and later good messages are answered.
+TEST_F(ServerApi, FeedbackStreamAnswersABadMessageAndGoesOn) {
+  auto channel = grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials());
+  auto stub = v1::KernelService::NewStub(channel);
+  grpc::ClientContext ctx;
+  auto stream = stub->FeedbackStream(&ctx);
+  auto request = [](const std::string& kernel, std::vector<double> x, double tau, uint64_t tag) {
+    v1::FeedbackRequest r;
+    r.set_kernel(kernel);
+    r.set_tag(tag);
+    v1::FeedbackQuery* q = r.add_queries();
+    for (double xi : x) q->mutable_state()->add_x(xi);
+    q->set_tau(tau);
+    return r;
+  };
+  const std::vector<v1::FeedbackRequest> sent = {
+      request("di", {0.5, 0.2}, 0.05, 11), request("di", {0.5}, 0.05, 12),
+      request("di", {0.5, 0.2}, -1, 13), request("nope", {0.5, 0.2}, 0.05, 14),
+      request("di", {0.1, 0.1}, 0.05, 15)};
+  std::vector<v1::FeedbackResponse> got;
+  for (const v1::FeedbackRequest& r : sent) {
+    ASSERT_TRUE(stream->Write(r));
+    v1::FeedbackResponse response;
+    ASSERT_TRUE(stream->Read(&response))
+        << "the stream ended after tag " << r.tag() << ": " << stream->Finish().error_message();
+    got.push_back(response);
+  }
+  stream->WritesDone();
+  const grpc::Status end = stream->Finish();
+  EXPECT_TRUE(end.ok()) << end.error_code() << " " << end.error_message();
+  ASSERT_EQ(got.size(), sent.size());
+  for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].tag(), sent[i].tag()) << i;
+  for (size_t i : {0u, 4u}) {
+    EXPECT_FALSE(got[i].has_error()) << got[i].error().message();
+    ASSERT_EQ(got[i].results_size(), 1);
+    EXPECT_DOUBLE_EQ(got[i].results(0).value(),
+                     local_->Value(std::vector<double>(sent[i].queries(0).state().x().begin(),
+                                                       sent[i].queries(0).state().x().end())));
+  }
+  struct Bad {
+    size_t index;
+    grpc::StatusCode code;
+    const char* field;
+  };
+  for (const Bad& b : {Bad{1, grpc::StatusCode::INVALID_ARGUMENT, "queries[0].state.x"},
+                       Bad{2, grpc::StatusCode::INVALID_ARGUMENT, "queries[0].tau"},
+                       Bad{3, grpc::StatusCode::NOT_FOUND, "nope"}}) {
+    const v1::FeedbackResponse& r = got[b.index];
+    ASSERT_TRUE(r.has_error()) << b.field;
+    EXPECT_EQ(r.error().code(), static_cast<int>(b.code)) << r.error().message();
+    EXPECT_NE(r.error().message().find(b.field), std::string::npos) << r.error().message();
+    // The message says which message of the stream it answers.
+    EXPECT_NE(r.error().message().find("tag " + std::to_string(r.tag())), std::string::npos)
+        << r.error().message();
+    EXPECT_EQ(r.results_size(), 0);
+  }
   ExpectServing();
 }
 
