@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.store = store;
   options.max_batch = 4096;
+  options.models = &models;
   auto srv = server::Server::Start(options);
   if (!srv.ok()) {
     std::fprintf(stderr, "server_bench: %s\n", std::string(srv.status().message()).c_str());
