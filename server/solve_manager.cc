@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
@@ -68,6 +69,13 @@ std::string SolveManager::CheckpointPath(const std::string& id) const {
   return (fs::path(kernels_->dir()) / ".jobs" / (id + ".checkpoint.h5")).string();
 }
 
+std::vector<std::string> SolveManager::JobFiles(const std::string& id) const {
+  // The checkpoint, and what a killed mpirun launch leaves (server/solve_launcher.cc).
+  const fs::path dir = fs::path(kernels_->dir()) / ".jobs";
+  return {CheckpointPath(id), (dir / (id + ".spec.json")).string(),
+          (dir / (id + ".result.h5")).string()};
+}
+
 void SolveManager::Persist(const std::shared_ptr<Entry>& entry) {
   JobRecord copy;
   {
@@ -87,7 +95,7 @@ bool SolveManager::HasCheckpoint(const Entry& e) const {
 
 absl::Status SolveManager::Recover() {
   ASSIGN_OR_RETURN(std::vector<JobRecord> rows, jobs_->List());
-  std::vector<std::shared_ptr<Entry>> changed;
+  std::vector<std::shared_ptr<Entry>> changed, given_up;
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (JobRecord& r : rows) {
@@ -103,6 +111,9 @@ absl::Status SolveManager::Recover() {
           job.set_error(absl::StrCat("the server stopped ", job.restarts(),
                                      " times while this job was running; giving up"));
           job.set_finished(Now());
+          // Nothing will resume it: its checkpoint (as large as a kernel) would stay for good.
+          e->record.checkpoint_path.clear();
+          given_up.push_back(e);
         } else {
           job.set_state(v1::QUEUED);
           const bool cp = HasCheckpoint(*e);
@@ -117,6 +128,23 @@ absl::Status SolveManager::Recover() {
       if (job.state() == v1::QUEUED) queue_.push_back(job.id());
       entries_[job.id()] = e;
     }
+  }
+  for (const auto& e : given_up) {
+    const v1::Job& job = e->record.job;
+    std::vector<std::string> removed;
+    for (const std::string& path : JobFiles(job.id())) {
+      std::error_code ec;
+      if (fs::remove(path, ec)) removed.push_back(path);
+    }
+    // The same event as any other end of a job, so that one filter on job_finished sees them
+    // all; the restart count and the removed files say what happened here.
+    LogError("job_finished", absl::StrCat("job ", job.id(), " FAILED: ", job.error()),
+             {{"job", job.id()},
+              {"name", job.name()},
+              {"state", "FAILED"},
+              {"error", job.error()},
+              {"restarts", job.restarts()},
+              {"removed", absl::StrJoin(removed, ",")}});
   }
   for (const auto& e : changed) Persist(e);
   return absl::OkStatus();

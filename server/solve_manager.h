@@ -87,6 +87,8 @@ class SolveManager {
   void Finish(const std::shared_ptr<Entry>& entry, v1::JobState state, const std::string& error);
   void Persist(const std::shared_ptr<Entry>& entry);
   std::string CheckpointPath(const std::string& id) const;
+  // Every file of the job in STORE/.jobs/ (whether it exists or not).
+  std::vector<std::string> JobFiles(const std::string& id) const;
   bool HasCheckpoint(const Entry& e) const;
 
   KernelStore* const kernels_;

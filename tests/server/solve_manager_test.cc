@@ -2,11 +2,15 @@
 // so that no job is ever lost and none loops forever.
 #include "server/solve_manager.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <thread>
 
 #include "gtest/gtest.h"
+#include "server/log.h"
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
@@ -88,6 +92,53 @@ TEST(SolveManager, RestartRequeuesRunningJobsAndGivesUpAfterTooManyCrashes) {
   ASSERT_TRUE(rows.ok());
   ASSERT_EQ(rows->size(), 4u);
   for (const JobRecord& r : *rows) EXPECT_TRUE(IsFinal(r.job.state())) << r.job.id();
+  std::filesystem::remove_all(dir);
+}
+
+// A job given up after too many restarts leaves a trace and no litter: one job_finished line
+// (FAILED, with the reason and the restart count) and its checkpoint removed from .jobs/.
+TEST(SolveManager, AJobGivenUpAfterTooManyRestartsIsLoggedAndItsCheckpointRemoved) {
+  const std::string dir = viab::testing::TempDir("manager-giveup");
+  std::filesystem::create_directories(dir + "/.jobs");
+  std::string id;
+  {
+    auto db = JobStore::Open(dir + "/.jobs/jobs.db");
+    ASSERT_TRUE(db.ok()) << db.status();
+    JobRecord crashed = Row("crashed", v1::RUNNING, 3);
+    crashed.checkpoint_path = dir + "/.jobs/1.checkpoint.h5";
+    ASSERT_TRUE((*db)->Insert(crashed).ok());
+    id = crashed.job.id();
+  }
+  const std::string checkpoint = dir + "/.jobs/" + id + ".checkpoint.h5";
+  { std::ofstream(checkpoint) << "the last checkpoint of a job that crashed the server"; }
+
+  const std::string log_path = dir + "/log";
+  const int log_fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ASSERT_GE(log_fd, 0);
+  SetLogFd(log_fd);
+  auto db = JobStore::Open(dir + "/.jobs/jobs.db");
+  ASSERT_TRUE(db.ok());
+  KernelStore kernels(dir, viab::testing::ExampleModels());
+  SolveManager manager(&kernels, db->get(), SolveOptions());
+  ASSERT_TRUE(manager.Recover().ok());
+  SetLogFd(2);
+  close(log_fd);
+
+  v1::Job j = *manager.Get(id);
+  EXPECT_EQ(j.state(), v1::FAILED);
+  EXPECT_FALSE(std::filesystem::exists(checkpoint)) << "the checkpoint stays on disk for good";
+  const std::string log = viab::testing::ReadFile(log_path);
+  EXPECT_NE(log.find("level=error event=job_finished"), std::string::npos) << log;
+  EXPECT_NE(log.find("job=" + id), std::string::npos) << log;
+  EXPECT_NE(log.find("state=FAILED"), std::string::npos) << log;
+  EXPECT_NE(log.find("restarts=4"), std::string::npos) << log;
+  EXPECT_NE(log.find("giving up"), std::string::npos) << log;
+  // The row no longer points at the removed file.
+  auto rows = (*db)->List();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].job.state(), v1::FAILED);
+  EXPECT_TRUE((*rows)[0].checkpoint_path.empty()) << (*rows)[0].checkpoint_path;
   std::filesystem::remove_all(dir);
 }
 
