@@ -5,9 +5,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "base/file.h"
 #include "base/status_macros.h"
@@ -27,6 +30,37 @@ absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
     return absl::InvalidArgumentError(absl::StrCat(flag, " ", pem.status().message()));
   }
   return pem;
+}
+
+// One server per store: two would both run the queued jobs. flock is released by the kernel
+// when the process dies, so a kill -9 leaves no stale lock behind. The holder writes its pid
+// into the file, so that a refused second server can name it. Returns the locked descriptor.
+absl::StatusOr<int> LockStore(const std::string& store) {
+  const std::filesystem::path jobs = std::filesystem::path(store) / ".jobs";
+  std::error_code ec;
+  std::filesystem::create_directories(jobs, ec);
+  if (ec) return absl::InternalError(absl::StrCat("--store ", jobs.string(), ": ", ec.message()));
+  const std::string lock_path = (jobs / "lock").string();
+  const int fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    return absl::InternalError(
+        absl::StrCat("--store ", store, ": ", lock_path, ": ", std::strerror(errno)));
+  }
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {};
+    const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+    close(fd);
+    std::string holder(buf, n > 0 ? static_cast<size_t>(n) : 0);
+    holder = std::string(absl::StripAsciiWhitespace(holder));
+    return absl::FailedPreconditionError(
+        absl::StrCat("--store ", store, ": another viabd serves this store (", lock_path,
+                     " is locked", holder.empty() ? "" : absl::StrCat(" by pid ", holder), ")"));
+  }
+  const std::string pid = absl::StrCat(getpid(), "\n");
+  // A failure here only costs a refused second server the pid in its message; the lock holds.
+  (void)!ftruncate(fd, 0);
+  (void)!pwrite(fd, pid.data(), pid.size(), 0);
+  return fd;
 }
 
 }  // namespace
@@ -51,22 +85,13 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   }
   std::unique_ptr<Server> s(new Server());
   s->launcher_ = launcher->Describe();
+  // The lock before anything reads the store: a second viabd must fail at once, not after
+  // loading and checksumming every kernel (minutes for a large store).
+  ASSIGN_OR_RETURN(s->lock_fd_, LockStore(options.store));
   s->kernels_ = std::make_unique<KernelStore>(options.store, *options.models);
-  ASSIGN_OR_RETURN(s->kernels_loaded_, s->kernels_->LoadAll());
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(options.store) / ".jobs", ec);
-  if (ec) return absl::InternalError(absl::StrCat(options.store, "/.jobs: ", ec.message()));
-  // One server per store: two would both run the queued jobs. flock is released by the kernel
-  // when the process dies, so a kill -9 leaves no stale lock behind.
-  const std::string lock_path = (std::filesystem::path(options.store) / ".jobs" / "lock").string();
-  s->lock_fd_ = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (s->lock_fd_ < 0 || flock(s->lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    return absl::FailedPreconditionError(absl::StrCat("--store ", options.store,
-                                                      ": another viabd serves this store (",
-                                                      lock_path, " is locked)"));
-  }
   // Holding the lock, nobody else writes here: what a killed writer left behind can go.
   s->kernels_->RemoveStaleTemporaries();
+  ASSIGN_OR_RETURN(s->kernels_loaded_, s->kernels_->LoadAll());
   ASSIGN_OR_RETURN(
       s->jobs_,
       JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string()));

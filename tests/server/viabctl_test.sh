@@ -81,9 +81,12 @@ expect_error FAILED_PRECONDITION --token tok cancel 1
 expect_error UNAUTHENTICATED delete di
 ctl --token tok delete di >/dev/null || fail delete
 expect_error NOT_FOUND info di
-# A second server on the same store is refused (it would run the same jobs).
+# A second server on the same store is refused (it would run the same jobs), before it reads
+# the store: no kernel loaded or checksummed, and the message names the holder's pid.
 rc=0; "$viabd" --store "$work/store" --listen 127.0.0.1:0 2>"$work/err" || rc=$?
 [ "$rc" = 1 ] && grep -q "another viabd serves this store" "$work/err" || fail "second viabd: rc $rc $(cat "$work/err")"
+grep -q "event=kernel_loaded\|event=kernel_skipped" "$work/err" && fail "second viabd read the store first: $(cat "$work/err")"
+grep -q "pid $pid" "$work/err" || fail "second viabd: the holder's pid is not named: $(cat "$work/err")"
 
 # viabd's own start-up errors: a message and exit 1 or 2, never a crash.
 rc=0; "$viabd" --store "$work/other" --listen 256.1.1.1:5 2>"$work/err" || rc=$?
