@@ -8,13 +8,14 @@ add_library(viab_server
   solve_manager.cc
   solve_launcher.cc
   services.cc
+  sealed_file.cc
   server.cc
   log.cc
   metrics.cc)
 viab_target_includes(viab_server server)
 target_link_libraries(viab_server
   PUBLIC viab_solver viab_grpc_proto gRPC::grpc++ absl::status absl::statusor
-  PRIVATE viab_base gRPC::grpc++_reflection SQLite::SQLite3 absl::strings viab_warnings
+  PRIVATE viab_base gRPC::grpc++_reflection SQLite::SQLite3 ZLIB::ZLIB absl::strings viab_warnings
           viab_optimise)
 
 add_executable(viabd main.cc)

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "server/sealed_file.h"
 #include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/slice.h"
@@ -373,33 +373,32 @@ grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
                         absl::StrCat("chunk_bytes: at most ", 4u << 20, ", got ", chunk));
   }
   // The open file keeps its content even if the kernel is replaced (rename) or deleted
-  // (unlink) meanwhile, so a download is always one consistent file.
-  std::ifstream in((*lk)->path, std::ios::binary);
-  if (!in) {
-    return grpc::Status(grpc::StatusCode::NOT_FOUND,
-                        absl::StrCat("kernel '", request->kernel(), "': file is gone"));
+  // (unlink) meanwhile, so a download is always one consistent file. Its bytes are checked
+  // against the file's own checksum before the first one is sent and again on the way (the
+  // last chunk waits for it): a file damaged on disk after it was loaded is DATA_LOSS, never
+  // a download that only fails when opened.
+  absl::StatusOr<SealedFile> file = SealedFile::Open((*lk)->path);
+  if (!file.ok()) {
+    return ToGrpc(absl::Status(file.status().code(), absl::StrCat("kernel '", request->kernel(),
+                                                                  "': ", file.status().message())));
   }
-  in.seekg(0, std::ios::end);
-  const uint64_t total = static_cast<uint64_t>(in.tellg());
-  in.seekg(0);
-  std::string buffer(chunk, '\0');
-  uint64_t offset = 0;
-  while (offset < total) {
-    if (context->IsCancelled()) return Stopped(context);
-    const uint64_t n = std::min<uint64_t>(chunk, total - offset);
-    in.read(buffer.data(), static_cast<std::streamsize>(n));
-    if (static_cast<uint64_t>(in.gcount()) != n) {
-      return grpc::Status(grpc::StatusCode::DATA_LOSS,
-                          absl::StrCat((*lk)->path, ": short read at ", offset));
-    }
-    v1::DownloadChunk c;
-    c.set_offset(offset);
-    c.set_data(buffer.data(), n);
-    c.set_total_bytes(total);
-    if (!writer->Write(c)) return Stopped(context);
-    offset += n;
+  const auto stop = [context] { return context->IsCancelled(); };
+  absl::Status s = file->Verify(stop);
+  if (s.ok()) {
+    const uint64_t total = file->size();
+    s = file->Send(
+        chunk,
+        [&](uint64_t offset, const std::string& data) {
+          v1::DownloadChunk c;
+          c.set_offset(offset);
+          c.set_data(data);
+          c.set_total_bytes(total);
+          return writer->Write(c);
+        },
+        stop);
   }
-  return grpc::Status::OK;
+  if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+  return ToGrpc(s);
 }
 
 // SolveService.

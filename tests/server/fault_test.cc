@@ -4,6 +4,8 @@
 //                               the job runs again and its kernel is whole.
 //   CorruptAndTruncatedKernels  a bit flip (checksum) and a truncation in store files: each is
 //                               refused with its reason in the log, the rest served.
+//   DownloadOfAKernelDamaged... a served kernel's file damaged on disk: Value goes on from
+//                               memory, Download fails with DATA_LOSS before sending a byte.
 //   RestartUnderQueryLoad       clients query continuously while viabd is killed (-9, then
 //                               SIGTERM) and restarted on the same port: every client gets
 //                               answers again, none crashes.
@@ -18,12 +20,14 @@
 #include <thread>
 
 #include "client/viab_client.h"
+#include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "tests/server/server_process.h"
 #include "tests/solver/test_specs.h"
+#include "viab/v1/kernel_service.grpc.pb.h"
 
 namespace viab {
 namespace {
@@ -216,6 +220,75 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->size(), 1u);
   EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  fs::remove_all(store);
+}
+
+// A served kernel's file damaged in place after it was loaded: the rescan refuses the file and
+// Value goes on from the verified copy in memory, and Download sends none of the damaged bytes:
+// DATA_LOSS before the first chunk, no file written by the client. Restored, it downloads again.
+TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
+  const std::string store = testing::TempDir("fault-download");
+  ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  std::unique_ptr<ViabClient> c = *std::move(connected);
+  absl::StatusOr<v1::ProblemSpec> spec = Spec(201, 0);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  auto job = c->SubmitSolve(*spec, "di");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  const std::string path = store + "/di.h5";
+  const std::string good = testing::ReadFile(path);
+  ASSERT_GT(good.size(), 100000u);
+  absl::StatusOr<std::vector<double>> before = c->Value("di", {{0.1, 0.2}});
+  ASSERT_TRUE(before.ok()) << before.status();
+
+  // One byte flipped in place (the inode and the open handle stay), as a failing disk would.
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(good.size() * 3 / 4));
+    f.put(static_cast<char>(good[good.size() * 3 / 4] ^ 0x10));
+  }
+  EXPECT_TRUE(WaitForLog(server, "skipping " + path, 10)) << server.Log();
+  EXPECT_NE(server.Log().find("checksum mismatch"), std::string::npos) << server.Log();
+  absl::StatusOr<std::vector<double>> after = c->Value("di", {{0.1, 0.2}});
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_EQ(*after, *before);  // the verified copy in memory
+
+  // Through viab_client: DATA_LOSS, and neither the target nor its temporary is left.
+  const std::string out = store + "/../download-damaged.h5";
+  absl::StatusOr<uint64_t> bytes = c->Download("di", out);
+  EXPECT_EQ(bytes.status().code(), absl::StatusCode::kDataLoss) << bytes.status();
+  EXPECT_NE(bytes.status().message().find("checksum"), std::string::npos) << bytes.status();
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".part"));
+  // On the wire: not one chunk of the damaged file.
+  {
+    auto channel = grpc::CreateChannel(server.target(), grpc::InsecureChannelCredentials());
+    auto stub = v1::KernelService::NewStub(channel);
+    grpc::ClientContext ctx;
+    v1::DownloadRequest request;
+    request.set_kernel("di");
+    request.set_chunk_bytes(4096);
+    auto reader = stub->Download(&ctx, request);
+    v1::DownloadChunk chunk;
+    uint64_t received = 0;
+    while (reader->Read(&chunk)) received += chunk.data().size();
+    const grpc::Status status = reader->Finish();
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DATA_LOSS) << status.error_message();
+    EXPECT_EQ(received, 0u) << "bytes of a file that fails its checksum were sent";
+  }
+
+  // The file restored: the rescan reloads it and the download is the store's file again.
+  { std::ofstream(store + "/.restore.tmp", std::ios::binary) << good; }
+  fs::rename(store + "/.restore.tmp", path);
+  EXPECT_TRUE(WaitForLog(server, "reloaded " + path, 10)) << server.Log();
+  bytes = c->Download("di", out);
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  EXPECT_EQ(testing::ReadFile(out), good);
+  fs::remove(out);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   fs::remove_all(store);
 }
