@@ -22,8 +22,17 @@ class Statement {
   int rc_;
 };
 
+// A file that is not a database, or one whose pages are damaged, is DATA_LOSS: the server
+// moves it aside (server.cc). Anything else (a full disk, a read-only or locked file) is
+// INTERNAL, and the file is left alone: moving a sound database aside would lose its jobs.
+absl::StatusCode CodeOf(sqlite3* db) {
+  const int rc = sqlite3_errcode(db);
+  return rc == SQLITE_NOTADB || rc == SQLITE_CORRUPT ? absl::StatusCode::kDataLoss
+                                                     : absl::StatusCode::kInternal;
+}
+
 absl::Status DbError(sqlite3* db, const std::string& what) {
-  return absl::InternalError(absl::StrCat("job database: ", what, ": ", sqlite3_errmsg(db)));
+  return absl::Status(CodeOf(db), absl::StrCat("job database: ", what, ": ", sqlite3_errmsg(db)));
 }
 
 constexpr char kSchema[] =
@@ -57,7 +66,40 @@ absl::StatusOr<std::unique_ptr<JobStore>> JobStore::Open(const std::string& path
       return absl::Status(s.code(), absl::StrCat(path, ": ", s.message()));
     }
   }
+  // A header that reads but damaged pages: found now (the table is small, this is quick),
+  // not by the first update of a running job.
+  if (absl::Status s = store->QuickCheck(); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat(path, ": ", s.message()));
+  }
   return store;
+}
+
+absl::Status JobStore::QuickCheck() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_, "PRAGMA quick_check");
+  if (!st.ok()) return DbError(db_, "quick_check");
+  std::string result;
+  int rc;
+  while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) {
+    const unsigned char* t = sqlite3_column_text(st.get(), 0);
+    if (t) absl::StrAppend(&result, result.empty() ? "" : "; ", reinterpret_cast<const char*>(t));
+  }
+  if (rc != SQLITE_DONE) return DbError(db_, "quick_check");
+  if (result != "ok") return absl::DataLossError(absl::StrCat("job database: damaged: ", result));
+  return absl::OkStatus();
+}
+
+absl::Status JobStore::StartIdsAfter(int64_t id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  // AUTOINCREMENT keeps the largest id handed out in sqlite_sequence; a new row gets the
+  // larger of that + 1 and the largest id in the table + 1.
+  Statement del(db_, "DELETE FROM sqlite_sequence WHERE name = 'jobs'");
+  if (!del.ok() || sqlite3_step(del.get()) != SQLITE_DONE) return DbError(db_, "sequence");
+  Statement st(db_, "INSERT INTO sqlite_sequence (name, seq) VALUES ('jobs', ?)");
+  if (!st.ok()) return DbError(db_, "sequence");
+  sqlite3_bind_int64(st.get(), 1, id);
+  if (sqlite3_step(st.get()) != SQLITE_DONE) return DbError(db_, "sequence");
+  return absl::OkStatus();
 }
 
 JobStore::~JobStore() { sqlite3_close(db_); }
@@ -65,7 +107,7 @@ JobStore::~JobStore() { sqlite3_close(db_); }
 absl::Status JobStore::Exec(const char* sql) {
   char* err = nullptr;
   if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    absl::Status s = absl::InternalError(absl::StrCat("job database: ", err ? err : "?"));
+    absl::Status s = absl::Status(CodeOf(db_), absl::StrCat("job database: ", err ? err : "?"));
     sqlite3_free(err);
     return s;
   }

@@ -5,6 +5,7 @@
 #ifndef VIAB_SERVER_JOB_STORE_H_
 #define VIAB_SERVER_JOB_STORE_H_
 
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -25,6 +26,8 @@ struct JobRecord {
 
 class JobStore {
  public:
+  // DATA_LOSS when the file is not a database or fails SQLite's quick_check (the caller may
+  // move it aside); INTERNAL for any other failure.
   static absl::StatusOr<std::unique_ptr<JobStore>> Open(const std::string& path);
   ~JobStore();
 
@@ -32,10 +35,14 @@ class JobStore {
   absl::Status Insert(JobRecord& record);
   absl::Status Update(const JobRecord& record);
   absl::StatusOr<std::vector<JobRecord>> List();
+  // The next inserted row gets an id above `id` (an empty table started after a lost one
+  // must not reuse the ids of the job files still in STORE/.jobs/).
+  absl::Status StartIdsAfter(int64_t id);
 
  private:
   explicit JobStore(sqlite3* db) : db_(db) {}
   absl::Status Exec(const char* sql);
+  absl::Status QuickCheck();
 
   std::mutex mu_;  // one connection, used by several threads
   sqlite3* db_;

@@ -8,9 +8,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "base/file.h"
 #include "base/status_macros.h"
@@ -63,6 +65,73 @@ absl::StatusOr<int> LockStore(const std::string& store) {
   return fd;
 }
 
+// The largest job id among the job files in `jobs_dir` (ID.checkpoint.h5, ID.spec.json,
+// ID.result.h5), 0 if none.
+int64_t LargestJobFileId(const std::filesystem::path& jobs_dir) {
+  int64_t largest = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(jobs_dir, ec)) {
+    const std::string f = e.path().filename().string();
+    const size_t dot = f.find('.');
+    const std::string rest = dot == std::string::npos ? "" : f.substr(dot);
+    int64_t id = 0;
+    if ((rest == ".checkpoint.h5" || rest == ".spec.json" || rest == ".result.h5") &&
+        absl::SimpleAtoi(f.substr(0, dot), &id)) {
+      largest = std::max(largest, id);
+    }
+  }
+  return largest;
+}
+
+std::string UtcStamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return buf;
+}
+
+// The job database, or a fresh one in its place when it is damaged. The kernels do not depend
+// on it, so a file that is not a database (or fails SQLite's quick_check) must not keep the
+// server from serving them: it is moved aside whole (with its -wal and -shm, for a salvage with
+// `sqlite3 FILE .recover`), an error line says where and what was lost, and an empty table
+// starts. Any other failure (disk full, permissions) refuses the start with the file left alone.
+absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem::path& jobs_dir) {
+  const std::string path = (jobs_dir / "jobs.db").string();
+  absl::StatusOr<std::unique_ptr<JobStore>> db = JobStore::Open(path);
+  if (db.ok() || db.status().code() != absl::StatusCode::kDataLoss) return db;
+  std::string aside = absl::StrCat(path, ".corrupt-", UtcStamp());
+  std::error_code ec;
+  for (int n = 2; std::filesystem::exists(aside, ec); ++n) {
+    aside = absl::StrCat(path, ".corrupt-", UtcStamp(), "-", n);
+  }
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    const std::string from = path + suffix;
+    if (!std::filesystem::exists(from, ec)) continue;
+    std::filesystem::rename(from, aside + suffix, ec);
+    if (ec) {
+      return absl::InternalError(absl::StrCat(db.status().message(), "; moving it aside to ", aside,
+                                              suffix, " failed: ", ec.message()));
+    }
+  }
+  // No new job may take over a lost job's checkpoint (the operator may still resume it with
+  // viabsolve --resume): ids start after those of the job files left in .jobs/.
+  const int64_t last_id = LargestJobFileId(jobs_dir);
+  LogError("job_database_corrupt",
+           absl::StrCat(db.status().message(), ": moved to ", aside,
+                        "; starting an empty job table (the jobs it held are lost; the kernels "
+                        "are served as before)",
+                        last_id > 0 ? absl::StrCat("; new job ids start at ", last_id + 1) : ""),
+           {{"path", path},
+            {"moved_to", aside},
+            {"reason", db.status().message()},
+            {"next_job_id", last_id + 1}});
+  ASSIGN_OR_RETURN(std::unique_ptr<JobStore> fresh, JobStore::Open(path));
+  if (last_id > 0) RETURN_IF_ERROR(fresh->StartIdsAfter(last_id));
+  return fresh;
+}
+
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
@@ -92,9 +161,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   // Holding the lock, nobody else writes here: what a killed writer left behind can go.
   s->kernels_->RemoveStaleTemporaries();
   ASSIGN_OR_RETURN(s->kernels_loaded_, s->kernels_->LoadAll());
-  ASSIGN_OR_RETURN(
-      s->jobs_,
-      JobStore::Open((std::filesystem::path(options.store) / ".jobs" / "jobs.db").string()));
+  ASSIGN_OR_RETURN(s->jobs_, OpenJobDatabase(std::filesystem::path(options.store) / ".jobs"));
   SolveOptions so;
   so.workers = options.workers;
   so.threads = options.threads;

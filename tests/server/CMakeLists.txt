@@ -42,6 +42,8 @@ add_test(NAME server_fault_corrupt_kernel
 add_test(NAME server_fault_restart_under_load COMMAND fault_test --gtest_filter=Faults.Restart*)
 add_test(NAME server_fault_download_damaged
          COMMAND fault_test --gtest_filter=Faults.DownloadOfAKernelDamaged*)
+add_test(NAME server_fault_corrupt_job_database
+         COMMAND fault_test --gtest_filter=Faults.CorruptJobDatabase*)
 add_test(NAME server_fault_disk_full
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/disk_full_test.sh $<TARGET_FILE:viabd>
                  $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
@@ -51,6 +53,7 @@ add_test(NAME server_observability
                  $<TARGET_FILE:viabctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(server_fault_kill_during_write server_fault_corrupt_kernel
                      server_fault_restart_under_load server_fault_download_damaged
+                     server_fault_corrupt_job_database
                      server_fault_disk_full server_observability
                      PROPERTIES LABELS server TIMEOUT 120)
 set_tests_properties(server_fault_disk_full PROPERTIES SKIP_RETURN_CODE 77)

@@ -6,6 +6,8 @@
 //                               refused with its reason in the log, the rest served.
 //   DownloadOfAKernelDamaged... a served kernel's file damaged on disk: Value goes on from
 //                               memory, Download fails with DATA_LOSS before sending a byte.
+//   CorruptJobDatabase...       jobs.db overwritten with junk: moved aside, a fresh job table,
+//                               the kernels served.
 //   RestartUnderQueryLoad       clients query continuously while viabd is killed (-9, then
 //                               SIGTERM) and restarted on the same port: every client gets
 //                               answers again, none crashes.
@@ -289,6 +291,70 @@ TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
   ASSERT_TRUE(bytes.ok()) << bytes.status();
   EXPECT_EQ(testing::ReadFile(out), good);
   fs::remove(out);
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  fs::remove_all(store);
+}
+
+// A job database that is not one (here: overwritten with junk) does not keep viabd from
+// serving its intact kernels: it is moved aside as jobs.db.corrupt-<UTC time> with an error
+// line, a fresh job table starts, and new job ids start after the ids of the job files left
+// in .jobs/ (so no new job takes over a lost job's checkpoint).
+TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
+  const std::string store = testing::TempDir("fault-jobsdb");
+  ServerProcess server(store, {"--threads", "2"});
+  ASSERT_TRUE(server.Start()) << server.Log();
+  {
+    absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+    ASSERT_TRUE(connected.ok()) << connected.status();
+    absl::StatusOr<v1::ProblemSpec> spec = Spec(101, 0);
+    ASSERT_TRUE(spec.ok()) << spec.status();
+    auto job = (*connected)->SubmitSolve(*spec, "di");
+    ASSERT_TRUE(job.ok()) << job.status();
+    ASSERT_EQ(WaitFinal(**connected, job->id(), 60).state(), v1::SUCCEEDED);
+  }
+  ASSERT_EQ(server.Kill(SIGTERM), 0);
+  const std::string jobs = store + "/.jobs";
+  const std::string junk(8192, 'x');
+  for (const char* suffix : {"-wal", "-shm"}) fs::remove(jobs + "/jobs.db" + suffix);
+  { std::ofstream(jobs + "/jobs.db", std::ios::binary) << junk; }
+  // A lost job's checkpoint, which the operator may still want (viabsolve --resume).
+  { std::ofstream(jobs + "/7.checkpoint.h5", std::ios::binary) << "a lost job's checkpoint"; }
+
+  ASSERT_TRUE(server.Start()) << "viabd did not start on a corrupt jobs.db\n" << server.Log();
+  const std::string log = server.Log();
+  EXPECT_NE(log.find("level=error event=job_database_corrupt"), std::string::npos) << log;
+  std::vector<std::string> aside;
+  for (const auto& e : fs::directory_iterator(jobs)) {
+    if (e.path().filename().string().rfind("jobs.db.corrupt-", 0) == 0) {
+      aside.push_back(e.path().string());
+    }
+  }
+  ASSERT_EQ(aside.size(), 1u) << log;
+  EXPECT_EQ(testing::ReadFile(aside[0]), junk);  // kept as it was, for a salvage
+  EXPECT_NE(log.find(aside[0]), std::string::npos) << "the line names where it went\n" << log;
+
+  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  std::unique_ptr<ViabClient> c = *std::move(connected);
+  EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());  // the kernels are intact and served
+  absl::StatusOr<std::vector<v1::Job>> listed = c->ListJobs();
+  ASSERT_TRUE(listed.ok()) << listed.status();
+  EXPECT_TRUE(listed->empty());
+  absl::StatusOr<v1::ProblemSpec> spec = Spec(41, 0);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  auto job = c->SubmitSolve(*spec, "small");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->id(), "8");
+  EXPECT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  EXPECT_TRUE(fs::exists(jobs + "/7.checkpoint.h5"));
+  EXPECT_EQ(server.Kill(SIGTERM), 0);
+  // The fresh table is a real one: the next start finds the job, and says nothing of corruption.
+  ASSERT_TRUE(server.Start()) << server.Log();
+  connected = Connect(server.target());
+  ASSERT_TRUE(connected.ok()) << connected.status();
+  listed = (*connected)->ListJobs();
+  ASSERT_TRUE(listed.ok()) << listed.status();
+  EXPECT_EQ(listed->size(), 1u);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   fs::remove_all(store);
 }

@@ -196,12 +196,11 @@ TEST(JobStoreTest, ANonDatabaseFileIsAnErrorNotACrash) {
   const std::string dir = viab::testing::TempDir("jobs-bad");
   { std::ofstream(dir + "/jobs.db") << std::string(4096, 'x'); }
   absl::StatusOr<std::unique_ptr<JobStore>> db = JobStore::Open(dir + "/jobs.db");
-  if (db.ok()) {
-    // SQLite may open lazily; then the first statement must fail cleanly.
-    EXPECT_FALSE((*db)->List().ok());
-  } else {
-    EXPECT_FALSE(db.status().message().empty());
-  }
+  // DATA_LOSS, which the server answers by moving the file aside (any other code would
+  // refuse the start instead).
+  ASSERT_FALSE(db.ok());
+  EXPECT_EQ(db.status().code(), absl::StatusCode::kDataLoss) << db.status();
+  EXPECT_NE(db.status().message().find("not a database"), std::string::npos) << db.status();
   fs::remove_all(dir);
 }
 
