@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "server/log.h"
 #include "server/sealed_file.h"
 #include "solver/feedback.h"
 #include "solver/problem.h"
@@ -120,21 +121,45 @@ grpc::Status ToGrpc(const absl::Status& status) {
                       std::string(status.message()));
 }
 
-grpc::Status Authorizer::Check(const grpc::ServerContext* context) const {
-  if (token_.empty()) return grpc::Status::OK;
+Authorizer::Result Authorizer::Check(const grpc::ServerContext* context) const {
+  if (token_.empty()) return {grpc::Status::OK, "not_required"};
   const auto& md = context->client_metadata();
   auto it = md.find("authorization");
   if (it == md.end()) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "this call needs 'authorization: Bearer TOKEN' metadata");
+    return {grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                         "this call needs 'authorization: Bearer TOKEN' metadata"),
+            "missing"};
   }
   const std::string given(it->second.data(), it->second.size());
   const std::string expected = "Bearer " + token_;
   // Constant-time comparison: the time taken must not tell how much of the token matched.
   unsigned char diff = given.size() == expected.size() ? 0 : 1;
   for (size_t i = 0; i < given.size() && i < expected.size(); ++i) diff |= given[i] ^ expected[i];
-  if (diff != 0) return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "invalid bearer token");
-  return grpc::Status::OK;
+  if (diff != 0) {
+    return {grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "invalid bearer token"), "invalid"};
+  }
+  return {grpc::Status::OK, "valid"};
+}
+
+void Audit(const grpc::ServerContext* context, absl::string_view method,
+           const Authorizer::Result& auth, absl::string_view kernel, absl::string_view job,
+           const grpc::Status& outcome) {
+  const std::string peer = context->peer();
+  const std::string code =
+      absl::StatusCodeToString(static_cast<absl::StatusCode>(outcome.error_code()));
+  const absl::string_view short_method = method.substr(method.rfind('/') + 1);
+  std::string target;
+  if (!kernel.empty()) absl::StrAppend(&target, " kernel ", kernel);
+  if (!job.empty()) absl::StrAppend(&target, " job ", job);
+  Log(outcome.ok() ? LogLevel::kInfo : LogLevel::kWarn, "audit",
+      absl::StrCat(short_method, target, " from ", peer, " (token ", auth.token, "): ", code),
+      {{"method", method},
+       {"peer", peer},
+       {"token", auth.token},
+       {"kernel", kernel},
+       {"job", job},
+       {"code", code},
+       {"error", outcome.error_message()}});
 }
 
 // KernelService.
@@ -208,11 +233,15 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
 grpc::Status KernelServiceImpl::DeleteKernel(grpc::ServerContext* context,
                                              const v1::DeleteKernelRequest* request,
                                              v1::DeleteKernelResponse*) {
-  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
-  if (request->name().empty()) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name: required");
+  const Authorizer::Result auth = auth_->Check(context);
+  grpc::Status result = auth.status;
+  if (result.ok()) {
+    result = request->name().empty()
+                 ? grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name: required")
+                 : ToGrpc(store_->Delete(request->name()));
   }
-  return ToGrpc(store_->Delete(request->name()));
+  Audit(context, "viab.v1.KernelService/DeleteKernel", auth, request->name(), "", result);
+  return result;
 }
 
 grpc::Status KernelServiceImpl::Value(grpc::ServerContext* context, const v1::ValueRequest* request,
@@ -405,14 +434,22 @@ grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
 
 grpc::Status SolveServiceImpl::SubmitSolve(grpc::ServerContext* context,
                                            const v1::SubmitSolveRequest* request, v1::Job* job) {
-  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
-  if (!request->has_spec()) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: required");
+  const Authorizer::Result auth = auth_->Check(context);
+  grpc::Status result = auth.status;
+  if (result.ok() && !request->has_spec()) {
+    result = grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: required");
   }
-  absl::StatusOr<v1::Job> j = manager_->Submit(request->spec(), request->name());
-  if (!j.ok()) return ToGrpc(j.status());
-  *job = *std::move(j);
-  return grpc::Status::OK;
+  if (result.ok()) {
+    absl::StatusOr<v1::Job> j = manager_->Submit(request->spec(), request->name());
+    if (j.ok()) {
+      *job = *std::move(j);
+    } else {
+      result = ToGrpc(j.status());
+    }
+  }
+  Audit(context, "viab.v1.SolveService/SubmitSolve", auth,
+        result.ok() ? job->name() : request->name(), result.ok() ? job->id() : "", result);
+  return result;
 }
 
 grpc::Status SolveServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request,
@@ -447,11 +484,19 @@ grpc::Status SolveServiceImpl::WatchJob(grpc::ServerContext* context,
 
 grpc::Status SolveServiceImpl::CancelJob(grpc::ServerContext* context,
                                          const v1::CancelJobRequest* request, v1::Job* job) {
-  if (grpc::Status s = auth_->Check(context); !s.ok()) return s;
-  absl::StatusOr<v1::Job> j = manager_->Cancel(request->id());
-  if (!j.ok()) return ToGrpc(j.status());
-  *job = *std::move(j);
-  return grpc::Status::OK;
+  const Authorizer::Result auth = auth_->Check(context);
+  grpc::Status result = auth.status;
+  if (result.ok()) {
+    absl::StatusOr<v1::Job> j = manager_->Cancel(request->id());
+    if (j.ok()) {
+      *job = *std::move(j);
+    } else {
+      result = ToGrpc(j.status());
+    }
+  }
+  Audit(context, "viab.v1.SolveService/CancelJob", auth, result.ok() ? job->name() : "",
+        request->id(), result);
+  return result;
 }
 
 grpc::Status SolveServiceImpl::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,

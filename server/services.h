@@ -7,6 +7,7 @@
 #include <atomic>
 #include <string>
 
+#include "absl/strings/string_view.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "server/kernel_store.h"
@@ -22,12 +23,26 @@ grpc::Status ToGrpc(const absl::Status& status);
 // Mutating calls need "authorization: Bearer TOKEN" when the server has a token.
 class Authorizer {
  public:
+  struct Result {
+    grpc::Status status;  // OK or UNAUTHENTICATED
+    // For the audit line: "not_required" (the server has no token), "missing", "invalid" or
+    // "valid". Never the token itself.
+    const char* token;
+  };
   explicit Authorizer(std::string token) : token_(std::move(token)) {}
-  grpc::Status Check(const grpc::ServerContext* context) const;
+  Result Check(const grpc::ServerContext* context) const;
 
  private:
   const std::string token_;
 };
+
+// One `audit` line for a token-guarded call (SubmitSolve, CancelJob, DeleteKernel), whatever
+// its outcome: who (the peer's address, whether a token came and was valid), what (the method,
+// the kernel and / or job it named), when (the line's time) and the status it returned. Level
+// info when it succeeded, warn otherwise.
+void Audit(const grpc::ServerContext* context, absl::string_view method,
+           const Authorizer::Result& auth, absl::string_view kernel, absl::string_view job,
+           const grpc::Status& outcome);
 
 class KernelServiceImpl final : public v1::KernelService::Service {
  public:

@@ -79,8 +79,28 @@ expect_error INVALID_ARGUMENT slice di --x x --y q --png "$work/q.png"
 expect_error NOT_FOUND job 42
 expect_error FAILED_PRECONDITION --token tok cancel 1
 expect_error UNAUTHENTICATED delete di
+expect_error UNAUTHENTICATED --token wrong delete di
 ctl --token tok delete di >/dev/null || fail delete
 expect_error NOT_FOUND info di
+
+# Every token-guarded call leaves one audit line: who (peer, token), what (method, kernel or
+# job), when (the line's time) and the outcome, refused calls included.
+expect_audit() {  # PATTERN...: one audit line must hold them all
+  local lines; lines=$(grep 'event=audit ' "$work/viabd.log" || true)
+  for p in "$@"; do lines=$(printf '%s\n' "$lines" | grep -F -- "$p" || true); done
+  [ -n "$lines" ] || fail "no audit line with: $*"
+}
+expect_audit "level=warn" "method=viab.v1.SolveService/SubmitSolve" "peer=ipv4:127.0.0.1:" "token=missing" "kernel=di" "code=UNAUTHENTICATED"
+expect_audit "level=info" "method=viab.v1.SolveService/SubmitSolve" "token=valid" "kernel=di" "job=1" "code=OK"
+expect_audit "method=viab.v1.SolveService/SubmitSolve" "kernel=outer" "job=2" "code=OK"
+expect_audit "method=viab.v1.SolveService/CancelJob" "token=valid" "job=1" "code=FAILED_PRECONDITION"
+expect_audit "method=viab.v1.KernelService/DeleteKernel" "token=missing" "kernel=di" "code=UNAUTHENTICATED"
+expect_audit "method=viab.v1.KernelService/DeleteKernel" "token=invalid" "kernel=di" "code=UNAUTHENTICATED"
+expect_audit "level=info" "method=viab.v1.KernelService/DeleteKernel" "token=valid" "kernel=di" "code=OK"
+grep -q '^time=[0-9T:.-]*Z level=[a-z]* event=audit ' "$work/viabd.log" || fail "audit lines carry their time"
+# Queries are not audited (they need no token).
+grep 'event=audit ' "$work/viabd.log" | grep -q 'KernelService/Value' && fail "a query was audited"
+[ "$(grep -c 'event=audit ' "$work/viabd.log")" = 7 ] || fail "expected 7 audit lines: $(grep 'event=audit ' "$work/viabd.log")"
 # A second server on the same store is refused (it would run the same jobs), before it reads
 # the store: no kernel loaded or checksummed, and the message names the holder's pid.
 rc=0; "$viabd" --store "$work/store" --listen 127.0.0.1:0 2>"$work/err" || rc=$?
