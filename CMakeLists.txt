@@ -9,7 +9,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(VIAB_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+# Portable by default: every binary runs on any x86-64 CPU of level VIAB_MARCH (x86-64-v2:
+# SSE4.2, POPCNT; Nehalem, 2008, and later), and the solver's hot loops are built for AVX-512,
+# AVX2 and that baseline, one picked at run time (solver/cpu_dispatch.h). VIAB_NATIVE=ON builds
+# for the build machine's CPU only (-march=native): the binaries may stop with SIGILL elsewhere.
+option(VIAB_NATIVE "Build for the build machine's CPU only (-march=native), not portable" OFF)
+set(VIAB_MARCH "x86-64-v2" CACHE STRING
+    "x86-64 level of a portable build (-march=...; empty: the compiler's default)")
 option(VIAB_BUILD_TESTS "Build the tests" ON)
 option(VIAB_BUILD_BENCHMARKS "Build the benchmarks" ON)
 
@@ -32,6 +38,24 @@ add_library(viab_warnings INTERFACE)
 target_compile_options(viab_warnings INTERFACE -Wall -Wextra)
 add_library(viab_optimise INTERFACE)
 target_compile_options(viab_optimise INTERFACE -O3 $<$<BOOL:${VIAB_NATIVE}>:-march=native>)
+# The portable baseline for every target, and the run-time dispatch of the solver's hot loops
+# (GCC's target_clones; solver/CMakeLists.txt). Not in the fuzz build (ASan and ifunc
+# resolvers do not mix).
+set(VIAB_CPU_DISPATCH OFF)
+if(NOT VIAB_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  if(VIAB_MARCH)
+    add_compile_options(-march=${VIAB_MARCH})
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT VIAB_FUZZ)
+    set(VIAB_CPU_DISPATCH ON)
+  endif()
+endif()
+if(VIAB_NATIVE)
+  message(STATUS "viab: VIAB_NATIVE=ON: -march=native, for this machine's CPU only")
+else()
+  message(STATUS "viab: portable build, baseline '${VIAB_MARCH}', "
+                 "the solver's hot loops dispatched at run time: ${VIAB_CPU_DISPATCH}")
+endif()
 
 # Fuzzing (tests/fuzz, docs/fuzzing.md): a clang build of only the API messages, the solver and
 # the libFuzzer targets, instrumented with ASan; nothing else is configured.

@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "solver/cpu_dispatch.h"
 
 namespace viab {
 namespace {
@@ -451,6 +452,45 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   return absl::OkStatus();
 }
 
+// The window filter on one block of an axis: `width` (<= block) neighbouring columns of
+// `nodes` nodes, `stride` apart from `base` on, each replaced by the min (take_min) or max over
+// +-r nodes along the axis; `line` is scratch for nodes x block floats. Its loops over the
+// columns are the filter's vector loops: dispatched (cpu_dispatch.h; min and max are exact, so
+// every clone gives the same floats).
+VIAB_CPU_CLONES void FilterBlock(float* base, int64_t stride, int64_t width, int64_t block,
+                                 int nodes, int r, Boundary boundary, bool take_min, float exit,
+                                 float* line) {
+  for (int m = 0; m < nodes; ++m) {
+    std::memcpy(&line[static_cast<size_t>(m) * block], base + m * stride, width * sizeof(float));
+  }
+  for (int m = 0; m < nodes; ++m) {
+    float* dst = base + m * stride;
+    for (int64_t c = 0; c < width; ++c) dst[c] = line[static_cast<size_t>(m) * block + c];
+    for (int d = -r; d <= r; ++d) {
+      if (d == 0) continue;
+      int t = m + d;
+      if (t < 0 || t >= nodes) {
+        if (boundary == Boundary::kPeriodic) {
+          t = ((t % nodes) + nodes) % nodes;
+        } else if (boundary == Boundary::kExtrapolate || take_min) {
+          // Beyond an EXTRAPOLATE end V continues as at the end (in the window already);
+          // beyond a NOT_VIABLE end it is the exit value, which lowers no minimum.
+          continue;
+        } else {
+          for (int64_t c = 0; c < width; ++c) dst[c] = exit;
+          continue;
+        }
+      }
+      const float* src = &line[static_cast<size_t>(t) * block];
+      if (take_min) {
+        for (int64_t c = 0; c < width; ++c) dst[c] = std::min(dst[c], src[c]);
+      } else {
+        for (int64_t c = 0; c < width; ++c) dst[c] = std::max(dst[c], src[c]);
+      }
+    }
+  }
+}
+
 void DiscriminatingScheme::FilterAxis(int a) {
   const int nodes = grid_.nodes(a);
   const int r = window_[a];
@@ -469,38 +509,8 @@ void DiscriminatingScheme::FilterAxis(int a) {
     for (int64_t job = 0; job < outer_count * blocks_per_outer; ++job) {
       const int64_t o = job / blocks_per_outer;
       const int64_t i0 = (job % blocks_per_outer) * block;
-      const int64_t width = std::min(block, stride - i0);
-      float* base = w_.data() + o * stride * nodes + i0;
-      for (int m = 0; m < nodes; ++m) {
-        std::memcpy(&line[static_cast<size_t>(m) * block], base + m * stride,
-                    width * sizeof(float));
-      }
-      for (int m = 0; m < nodes; ++m) {
-        float* dst = base + m * stride;
-        for (int64_t c = 0; c < width; ++c) dst[c] = line[static_cast<size_t>(m) * block + c];
-        for (int d = -r; d <= r; ++d) {
-          if (d == 0) continue;
-          int t = m + d;
-          if (t < 0 || t >= nodes) {
-            if (boundary == Boundary::kPeriodic) {
-              t = ((t % nodes) + nodes) % nodes;
-            } else if (boundary == Boundary::kExtrapolate || take_min) {
-              // Beyond an EXTRAPOLATE end V continues as at the end (in the window already);
-              // beyond a NOT_VIABLE end it is the exit value, which lowers no minimum.
-              continue;
-            } else {
-              for (int64_t c = 0; c < width; ++c) dst[c] = exit;
-              continue;
-            }
-          }
-          const float* src = &line[static_cast<size_t>(t) * block];
-          if (take_min) {
-            for (int64_t c = 0; c < width; ++c) dst[c] = std::min(dst[c], src[c]);
-          } else {
-            for (int64_t c = 0; c < width; ++c) dst[c] = std::max(dst[c], src[c]);
-          }
-        }
-      }
+      FilterBlock(w_.data() + o * stride * nodes + i0, stride, std::min(block, stride - i0), block,
+                  nodes, r, boundary, take_min, exit, line.data());
     }
   }
 }

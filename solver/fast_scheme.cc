@@ -33,6 +33,7 @@
 #include "base/status_macros.h"
 #include "solver/acceleration.h"
 #include "solver/aligned_buffer.h"
+#include "solver/cpu_dispatch.h"
 #include "solver/finite_differences.h"
 #include "solver/scheme.h"
 #include "solver/separation.h"
@@ -48,10 +49,13 @@ namespace {
 constexpr int kLanes = 16;
 
 // Sixteen lanes of a line. GCC/Clang vector extensions: one AVX-512 register here, two
-// AVX2 or four SSE registers elsewhere; the min-max's accumulators stay in registers.
-using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
+// AVX2 or four SSE registers elsewhere; the min-max's accumulators stay in registers. Aligned
+// to 64 bytes explicitly: a vector type's natural alignment follows the instruction set the
+// translation unit is built for (16 bytes for the x86-64-v2 baseline), but the AVX-512 clone
+// of ProcessLine accesses Scratch's Lanes members with 64-byte aligned moves.
+using Lanes = float __attribute__((vector_size(kLanes * sizeof(float)), aligned(64)));
 // Lane-wise comparisons of Lanes give Ints (-1 true, 0 false).
-using Ints = int32_t __attribute__((vector_size(kLanes * sizeof(int32_t))));
+using Ints = int32_t __attribute__((vector_size(kLanes * sizeof(int32_t)), aligned(64)));
 
 int ThreadId() {
 #ifdef _OPENMP
@@ -110,17 +114,21 @@ class FastScheme : public Scheme {
   const float* Row(int64_t reduced_line, Scratch& s) const;
   void LineCoordinates(int64_t line, std::vector<int>& idx) const;
   // idx: the line's index along each outer internal axis (kept by the caller, so the hot
-  // path does no integer division).
-  void ProcessLine(int64_t line, const int* idx, const float* src, float* dst, Scratch& s) const;
-  void Hamiltonian(const float* row, Scratch& s) const;
+  // path does no integer division). The sweep's hot loop: built for AVX-512, AVX2 and the
+  // baseline in a portable build, one chosen at load time (cpu_dispatch.h); what it calls per
+  // chunk is inlined into each clone.
+  VIAB_CPU_CLONES void ProcessLine(int64_t line, const int* idx, const float* src, float* dst,
+                                   Scratch& s) const;
+  VIAB_ALWAYS_INLINE void Hamiltonian(const float* row, Scratch& s) const;
   // H on `Chunks` consecutive 16-lane chunks of a line from `chunk` on, in one pass over
   // program_: the program's bookkeeping is shared by the chunks, and their independent
   // accumulators keep the vector units busy.
   template <int Chunks, bool kPieces>
-  void HamiltonianChunks(const float* row, int chunk, Scratch& s) const;
+  VIAB_ALWAYS_INLINE void HamiltonianChunks(const float* row, int chunk, Scratch& s) const;
   // LOCAL_SOLVE: how far V may rise at the nodes of chunk c (lane offset), given H there
   // (h0 = max(H, 0)) and LOCAL_CFL's rise `cfl`. See "Local solves" below.
-  Lanes LocalSolveStep(const float* row, int c, Lanes h0, Lanes cfl, Scratch& s) const;
+  VIAB_ALWAYS_INLINE Lanes LocalSolveStep(const float* row, int c, Lanes h0, Lanes cfl,
+                                          Scratch& s) const;
   // Flattens plan_ into program_ (the order Hamiltonian evaluates terms in).
   void CompileProgram();
   int64_t SpecOffset(int64_t line) const;
@@ -554,26 +562,26 @@ absl::Status FastScheme::Init(const std::vector<float>* initial) {
 
   std::vector<std::string> order;
   for (int a = 0; a < n_; ++a) order.push_back(grid.axis(perm_[a]).name);
-  description_ =
-      absl::StrCat("fast scheme: float32, ", p_.settings.horizon > 0 ? "Jacobi" : "Gauss-Seidel",
-                   ", ", threads_, " threads; layout ", absl::StrJoin(order, " > "), " (line ",
-                   line_len_, " padded to ", pad_, "); f tabulated on ", reduced_lines_,
-                   " reduced lines x ", plan_.columns, " columns = ", (table_bytes >> 20), " MiB",
-                   tabulated_ ? "" : " (over budget: recomputed per line)", "; min-max split into ",
-                   plan_.groups.size(), " groups, ", plan_.split_term_evaluations,
-                   " term evaluations per node instead of ", plan_.dense_term_evaluations,
-                   "; tabulated with ", points_.size(), " model evaluations per node");
+  description_ = absl::StrCat(
+      "fast scheme: float32 (vector code ", DispatchedIsa(), "), ",
+      p_.settings.horizon > 0 ? "Jacobi" : "Gauss-Seidel", ", ", threads_, " threads; layout ",
+      absl::StrJoin(order, " > "), " (line ", line_len_, " padded to ", pad_, "); f tabulated on ",
+      reduced_lines_, " reduced lines x ", plan_.columns, " columns = ", (table_bytes >> 20),
+      " MiB", tabulated_ ? "" : " (over budget: recomputed per line)", "; min-max split into ",
+      plan_.groups.size(), " groups, ", plan_.split_term_evaluations,
+      " term evaluations per node instead of ", plan_.dense_term_evaluations, "; tabulated with ",
+      points_.size(), " model evaluations per node");
   return absl::OkStatus();
 }
 
-inline Lanes Load(const float* p) {
+VIAB_ALWAYS_INLINE Lanes Load(const float* p) {
   Lanes v;
   std::memcpy(&v, p, sizeof(v));
   return v;
 }
-inline Lanes Splat(float x) { return Lanes{} + x; }
-inline Lanes Min(Lanes a, Lanes b) { return a < b ? a : b; }
-inline Lanes Max(Lanes a, Lanes b) { return a > b ? a : b; }
+VIAB_ALWAYS_INLINE Lanes Splat(float x) { return Lanes{} + x; }
+VIAB_ALWAYS_INLINE Lanes Min(Lanes a, Lanes b) { return a < b ? a : b; }
+VIAB_ALWAYS_INLINE Lanes Max(Lanes a, Lanes b) { return a > b ? a : b; }
 
 void FastScheme::CompileProgram() {
   program_.clear();
@@ -715,8 +723,10 @@ void FastScheme::Hamiltonian(const float* row, Scratch& s) const {
 // Measured: 831 -> 559 sweeps to converge on the paper's box at 12x12x6^5, the same kernel.
 
 // 1 / x, from below by at most ~1e-4 relative (a safe under-estimate of a root's distance
-// needs no exact division, and AVX-512's 14-bit reciprocal costs a fraction of one).
-inline Lanes ShortReciprocal(Lanes x) {
+// needs no exact division, and AVX-512's 14-bit reciprocal costs a fraction of one). The
+// reciprocal only where the whole build targets AVX-512 (VIAB_NATIVE on such a machine): the
+// clones of a portable build share one source, so all of them divide.
+VIAB_ALWAYS_INLINE Lanes ShortReciprocal(Lanes x) {
 #ifdef __AVX512F__
   static_assert(sizeof(Lanes) == sizeof(__m512));
   __m512 r;
@@ -731,7 +741,7 @@ inline Lanes ShortReciprocal(Lanes x) {
 }
 
 // Piece p of the chunk at lane offset c, as HamiltonianChunks<.., true> stored it.
-inline Lanes PieceAt(const AlignedBuffer& pieces, int count, int c, int p) {
+VIAB_ALWAYS_INLINE Lanes PieceAt(const AlignedBuffer& pieces, int count, int c, int p) {
   return reinterpret_cast<const Lanes*>(pieces.data())[c / kLanes * count + p];
 }
 
