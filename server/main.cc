@@ -2,7 +2,8 @@
 // (viab.v1.KernelService), runs remote solves (viab.v1.SolveService), health and reflection.
 //
 //   viabd --store DIR [--listen 127.0.0.1:50051] [--workers 1] [--threads 0]
-//         [--token TOKEN | --token-file FILE] [--tls-cert PEM --tls-key PEM]
+//         [--token TOKEN | --token-file FILE] [--allow-unauthenticated]
+//         [--tls-cert PEM --tls-key PEM]
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
 //         [--solve-nice 10] [--port-file FILE] [--log-format text|json]
 //         [--metrics-listen 127.0.0.1:9464]
@@ -66,6 +67,9 @@ void DeclareServingFlags(CLI::App& app, Flags& f) {
       ->check(CLI::Range(0, 1024));
   auto* tok = app.add_option("--token", o.token, "bearer token for submit, cancel and delete");
   app.add_option("--token-file", f.token_file, "read the bearer token from a file")->excludes(tok);
+  app.add_flag("--allow-unauthenticated", o.allow_unauthenticated,
+               "listen beyond loopback without a token (the network in front decides who "
+               "connects); refused otherwise");
   app.add_option("--tls-cert", o.tls_cert, "TLS certificate chain (PEM)");
   app.add_option("--tls-key", o.tls_key, "TLS private key (PEM)");
   app.add_option("--max-batch", o.max_batch, "most states or queries in one call")

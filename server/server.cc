@@ -1,6 +1,8 @@
 #include "server/server.h"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -12,6 +14,7 @@
 #include <filesystem>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "base/file.h"
@@ -132,7 +135,61 @@ absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem:
   return fresh;
 }
 
+// Refuses what would open every mutation to the network, warns about a token sent in clear.
+// Checked before the store is touched, like every flag.
+absl::Status CheckExposure(const ServerOptions& options) {
+  if (IsLoopbackListen(options.listen)) return absl::OkStatus();
+  const bool tls = !options.tls_cert.empty();
+  if (options.token.empty()) {
+    if (!options.allow_unauthenticated) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--listen ", options.listen,
+          ": not a loopback address, and no --token or --token-file: anyone who reaches the "
+          "port could submit solves, cancel jobs and delete kernels. Give a token (with TLS "
+          "beyond a trusted network), or --allow-unauthenticated when the network in front "
+          "(a firewall, a published port, a Kubernetes Service) decides who connects"));
+    }
+    LogWarn("unauthenticated_listen",
+            absl::StrCat("--listen ", options.listen,
+                         " without a token (--allow-unauthenticated): whoever reaches the port "
+                         "can submit solves, cancel jobs and delete kernels"),
+            {{"listen", options.listen}, {"tls", tls}});
+  } else if (!tls) {
+    LogWarn("token_without_tls",
+            absl::StrCat("--listen ", options.listen,
+                         " with a token but no TLS: the token crosses the network in clear "
+                         "(--tls-cert/--tls-key)"),
+            {{"listen", options.listen}});
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
+
+bool IsLoopbackListen(const std::string& listen) {
+  if (absl::StartsWith(listen, "unix:") || absl::StartsWith(listen, "unix-abstract:")) {
+    return true;
+  }
+  std::string host;
+  if (absl::StartsWith(listen, "[")) {
+    const size_t close = listen.find(']');
+    if (close == std::string::npos) return false;
+    host = listen.substr(1, close - 1);
+  } else {
+    const size_t colon = listen.rfind(':');
+    host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  }
+  if (absl::AsciiStrToLower(host) == "localhost") return true;
+  in_addr v4;
+  if (inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6;
+  if (inet_pton(AF_INET6, host.c_str(), &v6) == 1) {
+    if (IN6_IS_ADDR_LOOPBACK(&v6)) return true;
+    // ::ffff:127.x.x.x, an IPv4 loopback address in IPv6 form.
+    return IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127;
+  }
+  return false;
+}
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (options.tls_cert.empty() != options.tls_key.empty()) {
@@ -143,6 +200,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::InvalidArgumentError("models: no model registry given (ServerOptions.models)");
   }
   // Checked before the store is touched: a bad flag is refused with nothing changed.
+  RETURN_IF_ERROR(CheckExposure(options));
   std::unique_ptr<SolveLauncher> launcher;
   if (options.launcher == "mpirun") {
     ASSIGN_OR_RETURN(launcher, MpirunLauncher::Create(options.mpirun));

@@ -30,10 +30,13 @@ struct ServerOptions {
   int threads = 0;
   double checkpoint_seconds = 30;
   int max_batch = 4096;
-  int max_pollers = 16;           // gRPC polling threads kept alive (sync server)
-  int solve_nice = 10;            // niceness of solve threads, so queries preempt sweeps
-  double rescan_seconds = 5;      // how often the store directory is rescanned (0: only at start)
-  std::string token;              // empty: no authentication
+  int max_pollers = 16;       // gRPC polling threads kept alive (sync server)
+  int solve_nice = 10;        // niceness of solve threads, so queries preempt sweeps
+  double rescan_seconds = 5;  // how often the store directory is rescanned (0: only at start)
+  std::string token;          // empty: no authentication
+  // A listen address beyond loopback without a token is refused unless this is set (then the
+  // network in front, a firewall, a published port or a Kubernetes Service, decides).
+  bool allow_unauthenticated = false;
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
   // The models kernels and solves are built with (required; the caller's, e.g. viabd's main
@@ -42,6 +45,10 @@ struct ServerOptions {
   std::string launcher = "in-process";  // or "mpirun" (server/solve_launcher.h)
   MpirunOptions mpirun;                 // with launcher "mpirun"
 };
+
+// Whether a --listen address reaches this machine only: 127.0.0.0/8, ::1, localhost, a unix
+// socket. Anything else (0.0.0.0, [::], an interface's address, a host name) is the network.
+bool IsLoopbackListen(const std::string& listen);
 
 class Server {
  public:

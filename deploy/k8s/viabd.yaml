@@ -38,7 +38,10 @@ spec:
       containers:
         - name: viabd
           image: localhost/viab:latest
-          args: []                        # the image's entrypoint: --store /data --listen 0.0.0.0:50051 ...
+          # The image's entrypoint: --store /data --listen 0.0.0.0:50051 --allow-unauthenticated
+          # ...: the Service (ClusterIP) decides who reaches it. To require a token for submit,
+          # cancel and delete, mount a Secret and add: args: [--token-file, /run/secrets/viab/token]
+          args: []
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9464}

@@ -14,6 +14,7 @@
 #include "server/job_store.h"
 #include "server/kernel_store.h"
 #include "server/metrics.h"
+#include "server/server.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
 #include "solver/problem.h"
@@ -271,6 +272,19 @@ TEST(MetricsTest, TheHttpListenerServesMetricsOnLoopback) {
       MetricsHttpServer::Start("127.0.0.1:" + std::to_string((*http)->port()), &m);
   EXPECT_FALSE(again.ok());
   EXPECT_FALSE(MetricsHttpServer::Start("not-an-address:x", &m).ok());
+}
+
+// What --listen counts as loopback (no token needed) and as the network (a token, or
+// --allow-unauthenticated).
+TEST(ListenTest, LoopbackAddressesAreToldFromTheNetwork) {
+  for (const char* local : {"127.0.0.1:50051", "127.1.2.3:0", "localhost:9", "LOCALHOST:9",
+                            "[::1]:50051", "[::ffff:127.0.0.1]:1", "unix:/run/viabd.sock"}) {
+    EXPECT_TRUE(IsLoopbackListen(local)) << local;
+  }
+  for (const char* network : {"0.0.0.0:50051", "[::]:50051", ":50051", "10.1.2.3:50051",
+                              "viabd.example.org:50051", "[::ffff:10.0.0.1]:1", "[::1"}) {
+    EXPECT_FALSE(IsLoopbackListen(network)) << network;
+  }
 }
 
 }  // namespace

@@ -109,8 +109,37 @@ grep -q "event=kernel_loaded\|event=kernel_skipped" "$work/err" && fail "second 
 grep -q "pid $pid" "$work/err" || fail "second viabd: the holder's pid is not named: $(cat "$work/err")"
 
 # viabd's own start-up errors: a message and exit 1 or 2, never a crash.
-rc=0; "$viabd" --store "$work/other" --listen 256.1.1.1:5 2>"$work/err" || rc=$?
+rc=0; "$viabd" --store "$work/other" --listen 256.1.1.1:5 --allow-unauthenticated 2>"$work/err" || rc=$?
 [ "$rc" = 1 ] && grep -q 'level=error event=start_failed msg="--listen' "$work/err" || fail "bad --listen: rc $rc $(cat "$work/err")"
+# Beyond loopback without a token every mutation is open to the network: refused (exit 2,
+# before the store is touched) unless --allow-unauthenticated says so; a token without TLS
+# there is a warning. Loopback (127.0.0.1, localhost, [::1]) starts quietly.
+rm -rf "$work/other"
+for listen in 0.0.0.0:0 "[::]:0" 192.0.2.1:0 :0; do
+  rc=0; timeout 10 "$viabd" --store "$work/other" --listen "$listen" 2>"$work/err" || rc=$?
+  [ "$rc" = 2 ] && grep -q 'event=start_failed .*--allow-unauthenticated' "$work/err" \
+    || fail "--listen $listen without a token: rc $rc $(cat "$work/err")"
+  [ ! -e "$work/other" ] || fail "--listen $listen: the store was touched before the refusal"
+done
+serve_briefly() {  # serve_briefly LOG ARGS...: start viabd, wait for its port, stop it
+  local log=$1; shift
+  rm -f "$work/port2"
+  "$viabd" --store "$work/other" --port-file "$work/port2" "$@" >"$log" 2>&1 &
+  local p=$!
+  for _ in $(seq 100); do [ -s "$work/port2" ] && break; sleep 0.1; done
+  [ -s "$work/port2" ] || { kill "$p" 2>/dev/null; fail "viabd $* did not start: $(cat "$log")"; }
+  kill -TERM "$p"; wait "$p" || fail "viabd $*: exit status $?"
+}
+serve_briefly "$work/open.log" --listen 0.0.0.0:0 --allow-unauthenticated
+grep -q 'level=warn event=unauthenticated_listen' "$work/open.log" || fail "no warning: $(cat "$work/open.log")"
+serve_briefly "$work/clear.log" --listen 0.0.0.0:0 --token tok
+grep -q 'level=warn event=token_without_tls' "$work/clear.log" || fail "no TLS warning: $(cat "$work/clear.log")"
+grep -q 'event=unauthenticated_listen' "$work/clear.log" && fail "a token is not unauthenticated"
+serve_briefly "$work/local.log" --listen localhost:0
+grep -q 'level=warn' "$work/local.log" && fail "loopback warned: $(cat "$work/local.log")"
+grep -q 'event=token_without_tls\|event=unauthenticated_listen' "$work/viabd.log" \
+  && fail "the loopback server with a token warned"
+rm -rf "$work/other"
 rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" 2>"$work/err" || rc=$?
 [ "$rc" = 2 ] && grep -q "tls-key" "$work/err" || fail "--tls-cert alone: rc $rc $(cat "$work/err")"
 rc=0; "$viabd" --store "$work/other" --tls-cert "$work/none.pem" --tls-key "$work/none.pem" 2>"$work/err" || rc=$?
