@@ -1,23 +1,21 @@
-// viabd's metrics in the Prometheus text exposition format (version 0.0.4), and the tiny
-// HTTP/1.1 listener that serves them on GET /metrics (--metrics-listen, off by default).
+// viabd's Prometheus metrics, kept and served by prometheus-cpp (Debian's prometheus-cpp-dev):
+// a server interceptor counts every RPC with the code it actually returned, without touching
+// the handlers, and times the unary queries; gauges (jobs by state, kernels, memory) are read at
+// scrape time from the callbacks their owners hand in (a prometheus::Collectable), so the store
+// and the solve manager need no pointer to the metrics. A call pays a map lookup under a short
+// mutex for its method and then atomic increments (prometheus::Counter) and, for a timed
+// method, the histogram's own short mutex; a scrape copies the families.
 //
-// Per-call counters and latencies come from a gRPC server interceptor, so every method is
-// counted with the code it actually returned, without touching the handlers. Gauges (jobs by
-// state, kernels, memory) are read at scrape time from the callbacks given to the registry:
-// a scrape costs a few map copies, a query nothing but one short mutex.
+// prometheus-cpp stays behind this header (pimpl): viab_server links it privately.
 #ifndef VIAB_SERVER_METRICS_H_
 #define VIAB_SERVER_METRICS_H_
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <functional>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
-#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -33,34 +31,42 @@ class Metrics {
       0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01,
       0.025,   0.05,   0.1,     0.25,   0.5,   1,      2.5,   10};
 
-  // `service` and `method` as in the gRPC path /service/method; code a grpc::StatusCode.
+  Metrics();
+  ~Metrics();
+  Metrics(const Metrics&) = delete;
+  Metrics& operator=(const Metrics&) = delete;
+
+  // One method's counters, created on its first call and kept for the process's life (the
+  // interceptor holds the pointer for its call).
+  class Method;
+  // `path` is gRPC's "/package.Service/Method".
+  Method* ForMethod(const std::string& path);
+  // code: a grpc::StatusCode number (anything else counts as UNKNOWN).
+  void RecordCall(Method* method, int code, double seconds);
+  // The same by name (tests, and calls without an interceptor).
   void RecordCall(const std::string& service, const std::string& method, int code, double seconds);
 
-  // Families read at scrape time from their owner (the store, the solve manager), so those
-  // need no pointer to the metrics. type is "gauge" or "counter".
+  // Families read at scrape time from their owner (the store, the solve manager).
+  enum class Type { kGauge, kCounter };
   struct Sample {
-    std::string labels;  // e.g. state="RUNNING" (without braces), or empty
+    std::vector<std::pair<std::string, std::string>> labels;  // e.g. {{"state", "RUNNING"}}
     double value = 0;
   };
   struct Gauge {
-    std::string name, type, help;
+    std::string name;
+    Type type = Type::kGauge;
+    std::string help;
     std::function<std::vector<Sample>()> read;
   };
   void AddGauge(Gauge g);
 
-  // The whole exposition text.
+  // The whole exposition text (what a scrape of /metrics returns).
   std::string Render() const;
 
  private:
-  struct Histogram {
-    std::array<uint64_t, kLatencyBuckets.size()> buckets{};  // non-cumulative counts
-    uint64_t count = 0;
-    double sum = 0;
-  };
-  mutable std::mutex mu_;
-  std::map<std::tuple<std::string, std::string, int>, uint64_t> calls_;  // guarded by mu_
-  std::map<std::pair<std::string, std::string>, Histogram> latencies_;   // guarded by mu_
-  std::vector<Gauge> gauges_;                                            // guarded by mu_
+  friend class MetricsHttpServer;
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
 };
 
 // Resident set size of this process in bytes, from /proc/self/statm (0 if unreadable).
@@ -71,27 +77,20 @@ uint64_t ResidentBytes();
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> MetricsInterceptorFactory(
     Metrics* metrics);
 
-// A minimal HTTP/1.1 server: one accept thread, one request per connection, GET /metrics
-// (and / with a pointer to it, 404 otherwise). Enough for Prometheus, curl and a probe; not a
-// general web server.
+// GET /metrics over HTTP: prometheus-cpp's Exposer (civetweb) serving `metrics`.
 class MetricsHttpServer {
  public:
-  // `listen` is HOST:PORT (IPv4 literal or "localhost"); port 0 picks a free one.
+  // `listen` is HOST:PORT (an IPv4 address or "localhost"); port 0 picks a free one.
   static absl::StatusOr<std::unique_ptr<MetricsHttpServer>> Start(const std::string& listen,
                                                                   const Metrics* metrics);
   ~MetricsHttpServer();
   int port() const { return port_; }
 
  private:
+  struct Exposer;
   MetricsHttpServer() = default;
-  void Loop();
-  void Serve(int fd);
-
-  const Metrics* metrics_ = nullptr;
-  int listen_fd_ = -1;
-  int wake_fd_[2] = {-1, -1};  // a pipe: writing to it ends Loop()
+  std::unique_ptr<Exposer> exposer_;
   int port_ = 0;
-  std::thread thread_;
 };
 
 }  // namespace viab::server

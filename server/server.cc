@@ -248,26 +248,27 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   }
   s->metrics_ = std::make_unique<Metrics>();
   {
+    using Sample = Metrics::Sample;
     KernelStore* ks = s->kernels_.get();
     SolveManager* sm = s->manager_.get();
     s->metrics_->AddGauge(
-        {"viabd_kernels_loaded", "gauge", "Kernels served from the store.", [ks] {
-           return std::vector<Metrics::Sample>{{"", static_cast<double>(ks->List().size())}};
+        {"viabd_kernels_loaded", Metrics::Type::kGauge, "Kernels served from the store.", [ks] {
+           return std::vector<Sample>{{{}, static_cast<double>(ks->List().size())}};
          }});
-    s->metrics_->AddGauge({"viabd_kernel_bytes", "gauge",
+    s->metrics_->AddGauge({"viabd_kernel_bytes", Metrics::Type::kGauge,
                            "Bytes of the kernel files served (their values are held in memory).",
                            [ks] {
                              double bytes = 0;
                              for (const auto& k : ks->List()) bytes += k->file_bytes;
-                             return std::vector<Metrics::Sample>{{"", bytes}};
+                             return std::vector<Sample>{{{}, bytes}};
                            }});
     s->metrics_->AddGauge(
-        {"viabd_kernel_load_failures_total", "counter",
+        {"viabd_kernel_load_failures_total", Metrics::Type::kCounter,
          "Kernel files that failed to load (checksum, truncated, unknown model).", [ks] {
-           return std::vector<Metrics::Sample>{{"", static_cast<double>(ks->load_failures())}};
+           return std::vector<Sample>{{{}, static_cast<double>(ks->load_failures())}};
          }});
     s->metrics_->AddGauge(
-        {"viabd_jobs", "gauge", "Jobs in the job database, by state.", [sm] {
+        {"viabd_jobs", Metrics::Type::kGauge, "Jobs in the job database, by state.", [sm] {
            std::map<std::string, int> by_state;
            for (int st = v1::JobState_MIN; st <= v1::JobState_MAX; ++st) {
              if (v1::JobState_IsValid(st) && st != v1::JOB_STATE_UNSPECIFIED) {
@@ -275,16 +276,16 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
              }
            }
            for (const v1::Job& j : sm->List()) ++by_state[v1::JobState_Name(j.state())];
-           std::vector<Metrics::Sample> out;
+           std::vector<Sample> out;
            for (const auto& [name, n] : by_state) {
-             out.push_back({absl::StrCat("state=\"", name, "\""), static_cast<double>(n)});
+             out.push_back({{{"state", name}}, static_cast<double>(n)});
            }
            return out;
          }});
     s->metrics_->AddGauge(
-        {"viabd_solve_iterations_total", "counter", "Solver sweeps done by this process's jobs.",
-         [sm] {
-           return std::vector<Metrics::Sample>{{"", static_cast<double>(sm->iterations_total())}};
+        {"viabd_solve_iterations_total", Metrics::Type::kCounter,
+         "Solver sweeps done by this process's jobs.", [sm] {
+           return std::vector<Sample>{{{}, static_cast<double>(sm->iterations_total())}};
          }});
   }
 

@@ -48,7 +48,9 @@ ctl value di --at x=0 >/dev/null 2>&1 && fail "value with a missing axis"
 [ "$(ctl health)" = SERVING ] || fail health
 
 curl -sS -D "$work/headers" -o "$work/metrics" "$url" || fail "curl $url"
-grep -qi "^content-type: text/plain; version=0.0.4" "$work/headers" || fail "content type: $(cat "$work/headers")"
+# prometheus-cpp's exposer says text/plain without a version: Prometheus reads that as the text
+# format 0.0.4.
+grep -qi "^content-type: text/plain" "$work/headers" || fail "content type: $(cat "$work/headers")"
 [ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$metrics_port/nope")" = 404 ] || fail "404"
 
 python3 - "$work/metrics" <<'PY' || fail "metrics check: $(cat "$work/metrics")"

@@ -1,6 +1,6 @@
 // The server's pieces on their own, against real files: the kernel store (source, loader and
 // handles), the job store (a real SQLite file), the metrics exposition and its HTTP listener
-// (a real socket on loopback).
+// (prometheus-cpp's, on a real socket on loopback), what --listen counts as loopback.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -210,24 +210,50 @@ TEST(MetricsTest, RenderIsThePrometheusTextFormat) {
   m.RecordCall("viab.v1.KernelService", "Value", 0, 0.0002);
   m.RecordCall("viab.v1.KernelService", "Value", 0, 0.003);
   m.RecordCall("viab.v1.KernelService", "Value", 3, 0.00001);
-  m.AddGauge({"viabd_kernels", "gauge", "kernels in memory", [] {
-                return std::vector<Metrics::Sample>{{"", 2}};
+  m.RecordCall("viab.v1.SolveService", "ListJobs", 0, 0.5);   // counted, not timed
+  m.RecordCall("viab.v1.SolveService", "ListJobs", 99, 0.5);  // no such code: UNKNOWN
+  int reads = 0;
+  m.AddGauge({"viabd_kernels", Metrics::Type::kGauge, "kernels in memory", [&reads] {
+                ++reads;
+                return std::vector<Metrics::Sample>{{{}, static_cast<double>(reads)}};
               }});
-  m.AddGauge(
-      {"viabd_jobs", "gauge", "jobs by state", [] {
-         return std::vector<Metrics::Sample>{{"state=\"RUNNING\"", 1}, {"state=\"QUEUED\"", 4}};
-       }});
+  m.AddGauge({"viabd_jobs", Metrics::Type::kGauge, "jobs by state", [] {
+                return std::vector<Metrics::Sample>{{{{"state", "RUNNING"}}, 1},
+                                                    {{{"state", "QUEUED"}}, 4}};
+              }});
+  m.AddGauge({"viabd_things_total", Metrics::Type::kCounter, "things counted", [] {
+                return std::vector<Metrics::Sample>{{{}, 7}};
+              }});
   const std::string text = m.Render();
   auto has = [&](const std::string& s) { return text.find(s) != std::string::npos; };
-  EXPECT_TRUE(has("# TYPE viabd_kernels gauge")) << text;
-  EXPECT_TRUE(has("viabd_kernels 2")) << text;
+  EXPECT_TRUE(has("# HELP viabd_kernels kernels in memory\n# TYPE viabd_kernels gauge")) << text;
+  EXPECT_TRUE(has("viabd_kernels 1\n")) << text;
   EXPECT_TRUE(has("viabd_jobs{state=\"QUEUED\"} 4")) << text;
-  // Calls by code, and the latency histogram: cumulative buckets ending in +Inf = count.
-  EXPECT_TRUE(has("code=\"OK\"} 2") || has("code=\"0\"} 2")) << text;
-  EXPECT_TRUE(has("le=\"+Inf\"} 3")) << text;
-  EXPECT_TRUE(has("le=\"5e-05\"} 1") || has("le=\"0.00005\"} 1")) << text;
-  EXPECT_TRUE(has("le=\"0.0025\"} 2")) << text;
-  EXPECT_TRUE(has("le=\"0.005\"} 3")) << text;
+  EXPECT_TRUE(has("# TYPE viabd_things_total counter\nviabd_things_total 7")) << text;
+  EXPECT_TRUE(has("# TYPE viabd_resident_memory_bytes gauge")) << text;
+  // Calls by service, method and code name; the latency histogram only for the timed
+  // queries, its buckets cumulative and ending in +Inf = count.
+  EXPECT_TRUE(
+      has("# HELP viabd_grpc_requests_total gRPC calls handled, by service, method and "
+          "status code.\n# TYPE viabd_grpc_requests_total counter"))
+      << text;
+  EXPECT_TRUE(
+      has("viabd_grpc_requests_total{code=\"OK\",method=\"Value\",service=\"viab.v1."
+          "KernelService\"} 2"))
+      << text;
+  EXPECT_TRUE(
+      has("{code=\"INVALID_ARGUMENT\",method=\"Value\",service=\"viab.v1.KernelService\"} 1"))
+      << text;
+  EXPECT_TRUE(has("{code=\"UNKNOWN\",method=\"ListJobs\",service=\"viab.v1.SolveService\"} 1"))
+      << text;
+  EXPECT_TRUE(has("# TYPE viabd_grpc_request_duration_seconds histogram")) << text;
+  EXPECT_FALSE(has("viabd_grpc_request_duration_seconds_count{method=\"ListJobs\"")) << text;
+  const std::string value = "method=\"Value\",service=\"viab.v1.KernelService\"";
+  EXPECT_TRUE(has("_bucket{" + value + ",le=\"+Inf\"} 3")) << text;
+  EXPECT_TRUE(has("_bucket{" + value + ",le=\"5e-05\"} 1")) << text;
+  EXPECT_TRUE(has("_bucket{" + value + ",le=\"0.00025\"} 2")) << text;
+  EXPECT_TRUE(has("_bucket{" + value + ",le=\"0.005\"} 3")) << text;
+  EXPECT_TRUE(has("_count{" + value + "} 3")) << text;
   // Every line is a comment or "name{labels} value".
   std::istringstream lines(text);
   std::string line;
@@ -235,12 +261,14 @@ TEST(MetricsTest, RenderIsThePrometheusTextFormat) {
     if (line.empty() || line[0] == '#') continue;
     EXPECT_NE(line.rfind(' '), std::string::npos) << line;
   }
+  // Scrape-time gauges are read at every render.
+  EXPECT_NE(m.Render().find("viabd_kernels 2\n"), std::string::npos);
 }
 
 TEST(MetricsTest, TheHttpListenerServesMetricsOnLoopback) {
   Metrics m;
-  m.AddGauge({"viabd_up", "gauge", "1 while serving", [] {
-                return std::vector<Metrics::Sample>{{"", 1}};
+  m.AddGauge({"viabd_up", Metrics::Type::kGauge, "1 while serving", [] {
+                return std::vector<Metrics::Sample>{{{}, 1}};
               }});
   absl::StatusOr<std::unique_ptr<MetricsHttpServer>> http =
       MetricsHttpServer::Start("127.0.0.1:0", &m);
@@ -253,7 +281,8 @@ TEST(MetricsTest, TheHttpListenerServesMetricsOnLoopback) {
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     std::string reply;
     if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0) {
-      const std::string request = "GET " + path + " HTTP/1.1\r\nHost: localhost\r\n\r\n";
+      const std::string request =
+          "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n";
       if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
         char buf[4096];
         ssize_t got;
@@ -264,7 +293,8 @@ TEST(MetricsTest, TheHttpListenerServesMetricsOnLoopback) {
     return reply;
   };
   const std::string metrics = get("/metrics");
-  EXPECT_NE(metrics.find("200"), std::string::npos) << metrics;
+  EXPECT_EQ(metrics.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << metrics;
+  EXPECT_NE(metrics.find("Content-Type: text/plain"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("viabd_up 1"), std::string::npos) << metrics;
   EXPECT_NE(get("/nope").find("404"), std::string::npos);
   // A port in use is an error naming it.
