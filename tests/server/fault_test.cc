@@ -301,12 +301,14 @@ TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
 // in .jobs/ (so no new job takes over a lost job's checkpoint).
 TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
   const std::string store = testing::TempDir("fault-jobsdb");
-  ServerProcess server(store, {"--threads", "2"});
+  // One solve thread: two OpenMP threads spinning at their barriers crawl on a loaded 2-core
+  // machine, and these solves only need to exist.
+  ServerProcess server(store, {"--threads", "1"});
   ASSERT_TRUE(server.Start()) << server.Log();
   {
     absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
     ASSERT_TRUE(connected.ok()) << connected.status();
-    absl::StatusOr<v1::ProblemSpec> spec = Spec(101, 0);
+    absl::StatusOr<v1::ProblemSpec> spec = Spec(41, 0);
     ASSERT_TRUE(spec.ok()) << spec.status();
     auto job = (*connected)->SubmitSolve(*spec, "di");
     ASSERT_TRUE(job.ok()) << job.status();
