@@ -10,8 +10,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # Portable by default: every binary runs on any x86-64 CPU of level VIAB_MARCH (x86-64-v2:
-# SSE4.2, POPCNT; Nehalem, 2008, and later), and the solver's hot loops are built for AVX-512,
-# AVX2 and that baseline, one picked at run time (solver/cpu_dispatch.h). VIAB_NATIVE=ON builds
+# SSE4.2, POPCNT; Nehalem, 2008, and later), and the solver's hot loops are built for
+# x86-64-v4 (AVX-512), v3 (AVX2) and that baseline, one picked at run time (cpu_dispatch.h). VIAB_NATIVE=ON builds
 # for the build machine's CPU only (-march=native): the binaries may stop with SIGILL elsewhere.
 option(VIAB_NATIVE "Build for the build machine's CPU only (-march=native), not portable" OFF)
 set(VIAB_MARCH "x86-64-v2" CACHE STRING

@@ -35,12 +35,13 @@ target_link_libraries(viab_solver
 set_source_files_properties(fast_scheme.cc PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # A portable build (VIAB_CPU_DISPATCH, top-level CMakeLists.txt): the hot loops of these sources
 # are cloned per instruction set and picked at load time (solver/cpu_dispatch.h). No clone may
-# fuse a multiply and an add that another does not (AVX-512 has FMA, AVX2 and the baseline
-# here do not), so the kernels are bit-identical on every CPU.
+# fuse a multiply and an add that another does not (x86-64-v4 and v3 have FMA, the baseline
+# does not), so the kernels are bit-identical on every CPU.
 if(VIAB_CPU_DISPATCH)
   target_compile_definitions(viab_solver PRIVATE VIAB_CPU_DISPATCH)
   set_source_files_properties(fast_scheme.cc PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-ffp-contract=off")
-  set_source_files_properties(discriminating_scheme.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+  set_source_files_properties(discriminating_scheme.cc kernel.cc
+                              PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 endif()
 
 add_subdirectory(mpi)

@@ -4,10 +4,10 @@ namespace viab {
 
 const char* DispatchedIsa() {
 #if defined(VIAB_CPU_DISPATCH)
-  // The order of the resolver GCC writes for target_clones("avx512f", "avx2", "default").
+  // The order of the resolver GCC writes for VIAB_CPU_CLONES' target_clones.
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return "avx512f";
-  if (__builtin_cpu_supports("avx2")) return "avx2";
+  if (__builtin_cpu_supports("x86-64-v4")) return "x86-64-v4";
+  if (__builtin_cpu_supports("x86-64-v3")) return "x86-64-v3";
   return "baseline";
 #else
   return "static";

@@ -114,9 +114,9 @@ class FastScheme : public Scheme {
   const float* Row(int64_t reduced_line, Scratch& s) const;
   void LineCoordinates(int64_t line, std::vector<int>& idx) const;
   // idx: the line's index along each outer internal axis (kept by the caller, so the hot
-  // path does no integer division). The sweep's hot loop: built for AVX-512, AVX2 and the
-  // baseline in a portable build, one chosen at load time (cpu_dispatch.h); what it calls per
-  // chunk is inlined into each clone.
+  // path does no integer division). The sweep's hot loop: built for x86-64-v4 (AVX-512), v3
+  // (AVX2) and the baseline in a portable build, one chosen at load time (cpu_dispatch.h); what it
+  // calls per chunk is inlined into each clone.
   VIAB_CPU_CLONES void ProcessLine(int64_t line, const int* idx, const float* src, float* dst,
                                    Scratch& s) const;
   VIAB_ALWAYS_INLINE void Hamiltonian(const float* row, Scratch& s) const;
@@ -582,6 +582,20 @@ VIAB_ALWAYS_INLINE Lanes Load(const float* p) {
 VIAB_ALWAYS_INLINE Lanes Splat(float x) { return Lanes{} + x; }
 VIAB_ALWAYS_INLINE Lanes Min(Lanes a, Lanes b) { return a < b ? a : b; }
 VIAB_ALWAYS_INLINE Lanes Max(Lanes a, Lanes b) { return a > b ? a : b; }
+// Lane flags (-1 true, 0 false) as Ints come from a select of Lanes, AllBits() or 0, seen as
+// integers (Bits), never from a comparison that yields Ints directly: GCC lowers the latter
+// for the translation unit's baseline before it clones ProcessLine, so every clone did it lane
+// by lane (48 scalar compares per chunk); a select stays one vector operation in each clone.
+VIAB_ALWAYS_INLINE Lanes AllBits() {
+  Lanes v;
+  std::memset(&v, 0xff, sizeof(v));
+  return v;
+}
+VIAB_ALWAYS_INLINE Ints Bits(Lanes x) {
+  Ints i;
+  std::memcpy(&i, &x, sizeof(i));
+  return i;
+}
 
 void FastScheme::CompileProgram() {
   program_.clear();
@@ -832,9 +846,10 @@ void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, flo
   Hamiltonian(row, s);
   // V += delta max(H, 0), in a buffer first: only the line's own lanes are stored.
   float* out = s.out.data();
+  const Lanes yes = AllBits(), no = Splat(0.0f);
   for (int c = 0; c < pad; c += kLanes) {
     const Lanes in_line = Load(update_mask_.data() + c);
-    const Ints mask = in_line > 0.0f;
+    const Ints mask = Bits(in_line > 0.0f ? yes : no);
     const Lanes rise = Max(Load(s.h.data() + c), Splat(0.0f)) * in_line;
     const Lanes old = Load(vc + c);
     Lanes step = Load(row + c) * rise;
@@ -842,9 +857,9 @@ void FastScheme::ProcessLine(int64_t line, const int* idx, const float* src, flo
     const Lanes v = old + step;
     std::memcpy(out + c, &v, sizeof(v));
     s.residual = Max(s.residual, rise);
-    const Ints inside = (v <= 0.0f) & mask;
+    const Ints inside = Bits(v <= 0.0f ? yes : no) & mask;
     s.kernel -= inside;  // inside is -1 where true
-    s.left -= (old <= 0.0f) & ~inside & mask;
+    s.left -= Bits(old <= 0.0f ? yes : no) & ~inside & mask;
   }
   std::memcpy(dst + line * len, out, sizeof(float) * len);
 }

@@ -5,10 +5,13 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "solver/cpu_dispatch.h"
 
 namespace viab {
 
-double Kernel::Value(absl::Span<const double> x) const {
+// Dispatched (cpu_dispatch.h): the corner gather and the contraction are its vector loops, and
+// every query of a flight's feedback runs through here.
+VIAB_CPU_CLONES double Kernel::Value(absl::Span<const double> x) const {
   const int n = grid.dims();
   int64_t base = 0;
   double weight[kMaxStates];
