@@ -92,6 +92,10 @@ add_subdirectory(apps/viabsim)
 add_subdirectory(server)
 add_subdirectory(client)
 
+# cmake --install and the Debian package (cpack -G DEB): the binaries, the API's protos, the
+# systemd unit and the docs.
+include(${PROJECT_SOURCE_DIR}/cmake/ViabInstall.cmake)
+
 if(VIAB_BUILD_TESTS)
   enable_testing()
   find_package(GTest CONFIG REQUIRED)

@@ -16,3 +16,10 @@ add_executable(isa_probe isa_probe.c)
 add_test(NAME deploy_qemu
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/qemu_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_qemu PROPERTIES LABELS deploy TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The .deb (cpack) installs with apt into a fresh Debian 12 (debootstrap, podman) and viabd
+# serves from it; skipped (77) without podman, debootstrap, root or Debian's mirror. The first
+# run bootstraps the base system into BUILD/deploy-cache; later runs reuse it.
+add_test(NAME deploy_deb
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_deb PROPERTIES LABELS deploy TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -3,10 +3,17 @@
 # podman (private storage under a scratch directory), runs it with a memory limit and the store
 # on a volume, queries it from the host through a published 127.0.0.1 port, stops it with
 # SIGTERM (podman stop) and checks the store's kernels on the volume (CRC) and after a restart.
-# Exit 77 when podman is not installed. Usage: container_test.sh BUILD_DIR SOURCE_DIR
+# Before that, the image's own binaries and libraries run under qemu-user's Nehalem model (no
+# AVX, no AVX-512: qemu_test.sh ROOTFS), so the image runs on any x86-64-v2 node.
+# Exit 77 when podman is not installed, or for a VIAB_NATIVE=ON build (build-rootfs.sh refuses
+# it: such an image stops with SIGILL on older nodes). Usage: container_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$1 src=$2
 command -v podman >/dev/null || { echo "SKIP: podman not installed (scripts/install-deps.sh)"; exit 77; }
+if grep -qs '^VIAB_NATIVE:BOOL=ON' "$build/CMakeCache.txt"; then
+  echo "SKIP: $build is a VIAB_NATIVE=ON build; the image is built from a portable one"
+  exit 77
+fi
 work=$(mktemp -d)
 pm() { podman --root "$work/storage" --runroot "$work/run" --storage-driver vfs "$@"; }
 cleanup() { pm rm -f -t 0 viabd-test >/dev/null 2>&1 || true; pm system reset -f >/dev/null 2>&1 || true; rm -rf "$work"; }
@@ -14,6 +21,9 @@ trap cleanup EXIT
 fail() { echo "FAIL: $*"; pm logs viabd-test 2>/dev/null | tail -20 || true; exit 1; }
 
 "$src/deploy/container/build-rootfs.sh" "$build" "$work/ctx"
+rc=0
+"$src/tests/deploy/qemu_test.sh" "$build" "$src" "$work/ctx/rootfs" || rc=$?
+[ "$rc" = 0 ] || [ "$rc" = 77 ] || fail "the image's binaries on a CPU without AVX (qemu_test.sh)"
 pm build -q -t localhost/viab:test "$work/ctx" >/dev/null || fail "podman build"
 mkdir -p "$work/store"
 cp "$src/tests/fuzz/corpus/kernel/tiny_di.h5" "$work/store/tiny.h5"
