@@ -30,14 +30,17 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR
 # The unit of deploy/systemd names /usr/bin/viabd (the package's path). Its ExecStart is
 # rewritten at install time, when the prefix is known (cmake --install --prefix and CPack set
 # it then, not at configure time), and the file installed like any other (DESTDIR, manifest).
+# The rewritten copy lies in a folder of its own per destination: two installs at once (the
+# container test's and the package's, under ctest -j) must not share one.
 install(CODE "
   file(READ \"${PROJECT_SOURCE_DIR}/deploy/systemd/viabd.service\" viab_unit)
   string(REGEX REPLACE \"ExecStart=[^ \\n]*/viabd\"
          \"ExecStart=\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/viabd\" viab_unit \"\${viab_unit}\")
-  file(WRITE \"${PROJECT_BINARY_DIR}/install-staging/viabd.service\" \"\${viab_unit}\")
+  string(MD5 viab_dest \"\$ENV{DESTDIR}|\${CMAKE_INSTALL_PREFIX}\")
+  set(viab_unit_file \"${PROJECT_BINARY_DIR}/install-staging/\${viab_dest}/viabd.service\")
+  file(WRITE \"\${viab_unit_file}\" \"\${viab_unit}\")
   file(INSTALL DESTINATION \"\${CMAKE_INSTALL_PREFIX}/lib/systemd/system\" TYPE FILE
-       PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ
-       FILES \"${PROJECT_BINARY_DIR}/install-staging/viabd.service\")
+       PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ FILES \"\${viab_unit_file}\")
 ")
 
 # The Debian package (Debian 12): the runtime libraries in Depends come from dpkg-shlibdeps
