@@ -19,7 +19,7 @@ class Decision {
   Decision(const Kernel& kernel, const Dynamics& model, absl::Span<const double> x, double tau,
            const CandidateSet& controls, const CandidateSet& disturbances,
            const FeedbackPolicy& policy)
-      : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau), policy_(policy) {
+      : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau) {
     // Flat rows (one allocation each): plain feedback is the service's hot path.
     nu_ = model.controls().size();
     nv_ = model.disturbances().size();
@@ -127,7 +127,6 @@ class Decision {
   const Dynamics& model_;
   std::vector<double> x_;
   double tau_;
-  const FeedbackPolicy& policy_;
   size_t nu_ = 0, nv_ = 0, num_controls_ = 0, num_disturbances_ = 0;
   std::vector<double> controls_, disturbances_;  // [a * nu_ + j], [b * nv_ + k]
   int64_t game_disturbances_ = 0;
