@@ -78,6 +78,28 @@ v1::Job WaitFinal(ViabClient& c, const std::string& id, double seconds) {
   return last;
 }
 
+// Solves the double integrator at `nodes` per axis as kernel `name` and waits for SUCCEEDED.
+::testing::AssertionResult SolveToSuccess(ViabClient& c, int nodes, const std::string& name) {
+  absl::StatusOr<v1::ProblemSpec> spec = Spec(nodes, 0);
+  if (!spec.ok()) return ::testing::AssertionFailure() << spec.status();
+  absl::StatusOr<v1::Job> job = c.SubmitSolve(*spec, name);
+  if (!job.ok()) return ::testing::AssertionFailure() << job.status();
+  const v1::Job done = WaitFinal(c, job->id(), 60);
+  if (done.state() != v1::SUCCEEDED) {
+    return ::testing::AssertionFailure()
+           << "job " << job->id() << " ended " << v1::JobState_Name(done.state());
+  }
+  return ::testing::AssertionSuccess();
+}
+
+// The same through a connection of its own, closed before the caller goes on.
+::testing::AssertionResult SolveToSuccess(const std::string& target, int nodes,
+                                          const std::string& name) {
+  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(target);
+  if (!connected.ok()) return ::testing::AssertionFailure() << connected.status();
+  return SolveToSuccess(**connected, nodes, name);
+}
+
 bool WaitForLog(const ServerProcess& s, const std::string& text, double seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < end) {
@@ -175,11 +197,7 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
   ASSERT_TRUE(connected.ok()) << connected.status();
   std::unique_ptr<ViabClient> c = *std::move(connected);
-  absl::StatusOr<v1::ProblemSpec> spec = Spec(201, 0);
-  ASSERT_TRUE(spec.ok()) << spec.status();
-  auto job = c->SubmitSolve(*spec, "di");
-  ASSERT_TRUE(job.ok()) << job.status();
-  ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  ASSERT_TRUE(SolveToSuccess(*c, 201, "di"));
   const std::string good = testing::ReadFile(store + "/di.h5");
   ASSERT_GT(good.size(), 100000u);
 
@@ -236,11 +254,7 @@ TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
   absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
   ASSERT_TRUE(connected.ok()) << connected.status();
   std::unique_ptr<ViabClient> c = *std::move(connected);
-  absl::StatusOr<v1::ProblemSpec> spec = Spec(201, 0);
-  ASSERT_TRUE(spec.ok()) << spec.status();
-  auto job = c->SubmitSolve(*spec, "di");
-  ASSERT_TRUE(job.ok()) << job.status();
-  ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
+  ASSERT_TRUE(SolveToSuccess(*c, 201, "di"));
   const std::string path = store + "/di.h5";
   const std::string good = testing::ReadFile(path);
   ASSERT_GT(good.size(), 100000u);
@@ -305,15 +319,7 @@ TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
   // machine, and these solves only need to exist.
   ServerProcess server(store, {"--threads", "1"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  {
-    absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-    ASSERT_TRUE(connected.ok()) << connected.status();
-    absl::StatusOr<v1::ProblemSpec> spec = Spec(41, 0);
-    ASSERT_TRUE(spec.ok()) << spec.status();
-    auto job = (*connected)->SubmitSolve(*spec, "di");
-    ASSERT_TRUE(job.ok()) << job.status();
-    ASSERT_EQ(WaitFinal(**connected, job->id(), 60).state(), v1::SUCCEEDED);
-  }
+  ASSERT_TRUE(SolveToSuccess(server.target(), 41, "di"));
   ASSERT_EQ(server.Kill(SIGTERM), 0);
   const std::string jobs = store + "/.jobs";
   const std::string junk(8192, 'x');
@@ -365,16 +371,7 @@ TEST(Faults, RestartUnderQueryLoad) {
   const std::string store = testing::TempDir("fault-restart");
   ServerProcess server(store, {"--threads", "2"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  {
-    absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-    ASSERT_TRUE(connected.ok()) << connected.status();
-    std::unique_ptr<ViabClient> c = *std::move(connected);
-    absl::StatusOr<v1::ProblemSpec> spec = Spec(101, 0);
-    ASSERT_TRUE(spec.ok()) << spec.status();
-    auto job = c->SubmitSolve(*spec, "di");
-    ASSERT_TRUE(job.ok()) << job.status();
-    ASSERT_EQ(WaitFinal(*c, job->id(), 60).state(), v1::SUCCEEDED);
-  }
+  ASSERT_TRUE(SolveToSuccess(server.target(), 101, "di"));
   // Restarts listen on the same port, as a supervisor restarting the service would.
   server.set_listen("127.0.0.1:" + std::to_string(server.port()));
   const std::string target = server.target();
