@@ -267,6 +267,23 @@ class PythonClient(unittest.TestCase):
         [w] = self.client.feedback("di", [viab.FeedbackQuery([0.5, 0.2], 0.05, policy=extra)])
         self.assertEqual(len(w.u), 1)
 
+    def test_feedback_stream_answers_a_bad_request_and_goes_on(self):
+        good = [viab.FeedbackQuery([0.5, 0.2], tau=0.05), viab.FeedbackQuery([0, 0], tau=0.05)]
+        bad = [viab.FeedbackQuery([0.5, 0.2], tau=-1)]
+        answers = list(self.client.feedback_stream("di", [good, bad, (41, good)]))
+        self.assertEqual([a.tag for a in answers], [0, 1, 41])
+        unary = self.client.feedback("di", good)
+        self.assertIsNone(answers[0].error)
+        self.assertEqual(answers[0].answers, unary)
+        self.assertIsNone(answers[1].answers)
+        self.assertEqual(answers[1].error.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("tau", answers[1].error.message)
+        self.assertIn("1", answers[1].error.message)
+        self.assertEqual(answers[2].answers, unary)
+        # An unknown kernel is the request's error too: the stream serves other kernels.
+        [unknown] = list(self.client.feedback_stream("no_such_kernel", [good]))
+        self.assertEqual(unknown.error.code, grpc.StatusCode.NOT_FOUND)
+
     # --- errors: the code and the field ---
 
     def assertError(self, code, field, fn, *args, **kwargs):

@@ -23,6 +23,7 @@ from viab.client import (
     FeedbackPolicy,
     FeedbackQuery,
     Slice,
+    StreamAnswer,
     ViabError,
     is_final,
     job_state_name,
@@ -35,7 +36,8 @@ from viab.v1 import kernel_service_pb2, problem_pb2, solve_service_pb2
 
 __all__ = [
     "CANCELLED", "DEFAULT_TARGET", "DEFAULT_TIMEOUT", "FAILED", "QUEUED", "RUNNING", "SUCCEEDED",
-    "Client", "FeedbackAnswer", "FeedbackPolicy", "FeedbackQuery", "Slice", "ViabError",
+    "Client", "FeedbackAnswer", "FeedbackPolicy", "FeedbackQuery", "Slice", "StreamAnswer",
+    "ViabError",
     "is_final", "job_state_name", "load_spec", "parse_spec", "to_dict", "verify_kernel_file",
     "kernel_service_pb2", "problem_pb2", "solve_service_pb2",
 ]

@@ -19,7 +19,8 @@ import json
 import os
 import struct
 import zlib
-from typing import Any, Callable, Iterator, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import (Any, Callable, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple,
+                    Union)
 
 import grpc
 from google.protobuf import json_format
@@ -67,6 +68,9 @@ class ViabError(Exception):
     def code_name(self) -> str:
         """The code's canonical name, e.g. ``"INVALID_ARGUMENT"``."""
         return self.code.name
+
+
+_CODES_BY_NUMBER = {c.value[0]: c for c in grpc.StatusCode}
 
 
 def _from_rpc(e: grpc.RpcError) -> ViabError:
@@ -185,6 +189,21 @@ class FeedbackAnswer:
     def from_proto(r: kpb.FeedbackResult) -> "FeedbackAnswer":
         return FeedbackAnswer(list(r.u), list(r.v), r.value, r.minmax, r.maxmin, r.lookahead_max,
                               int(r.tied_controls), bool(r.overriding))
+
+
+@dataclasses.dataclass(frozen=True)
+class StreamAnswer:
+    """The answer to one request of :meth:`Client.feedback_stream`.
+
+    Exactly one of ``answers`` (one per query, in order) and ``error`` is set: a bad request
+    is answered with its error (the server's message names the tag and the field) and the
+    stream goes on.
+    """
+
+    #: The request's tag: its index in the requests given, unless the caller gave tags.
+    tag: int
+    answers: Optional[List[FeedbackAnswer]]
+    error: Optional["ViabError"]
 
 
 # --- slices -------------------------------------------------------------------------------------
@@ -396,6 +415,44 @@ class Client:
         request = kpb.FeedbackRequest(kernel=kernel, queries=[q.to_proto() for q in queries])
         r = self._unary(self._kernels.Feedback, request)
         return [FeedbackAnswer.from_proto(x) for x in r.results]
+
+    def feedback_stream(
+        self, kernel: str,
+        requests: Iterable[Union[Sequence[FeedbackQuery], Tuple[int, Sequence[FeedbackQuery]]]],
+    ) -> Iterator[StreamAnswer]:
+        """FeedbackStream: one long-lived call for a simulator's decisions.
+
+        ``requests`` yields batches of queries (each sent as one request, tagged by its index)
+        or ``(tag, batch)`` pairs; it may be a generator that waits for the last answer before
+        it yields the next batch, as a closed loop does. Yields one :class:`StreamAnswer` per
+        request, in order. A bad request's answer (a bad field, an unknown kernel) carries its
+        :class:`ViabError` and the stream stays open; a failed call (the token refused, the
+        server gone) raises ViabError.
+        Closing the generator early cancels the call.
+        """
+
+        def outgoing() -> Iterator[kpb.FeedbackRequest]:
+            for index, item in enumerate(requests):
+                if isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], int):
+                    tag, batch = item
+                else:
+                    tag, batch = index, item
+                yield kpb.FeedbackRequest(kernel=kernel, tag=tag,
+                                          queries=[q.to_proto() for q in batch])
+
+        call = self._kernels.FeedbackStream(outgoing(), metadata=self._metadata)
+        try:
+            for r in call:
+                if r.HasField("error"):
+                    code = _CODES_BY_NUMBER.get(r.error.code, grpc.StatusCode.UNKNOWN)
+                    yield StreamAnswer(int(r.tag), None, ViabError(code, r.error.message))
+                else:
+                    yield StreamAnswer(int(r.tag), [FeedbackAnswer.from_proto(x) for x in r.results],
+                                       None)
+        except grpc.RpcError as e:
+            raise _from_rpc(e) from None
+        finally:
+            call.cancel()
 
     def get_slice(self, kernel: str, x_axis: str, y_axis: str,
                   at: Optional[Mapping[str, Number]] = None) -> Slice:
