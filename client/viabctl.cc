@@ -260,41 +260,41 @@ void DeclareFeedbackFlags(CLI::App& feedback, CliOptions& o) {
                       "one disturbance more for eq. (12), one value per component");
 }
 
+// A subcommand whose one positional argument (a kernel name or a job id) is required.
+CLI::App* AddSubcommandOn(CLI::App& app, const char* name, const char* help, const char* what,
+                          std::string& value) {
+  CLI::App* sub = app.add_subcommand(name, help);
+  sub->add_option(what, value)->required();
+  return sub;
+}
+
 // The whole command line; the declaration order is the order --help lists them in.
 Subcommands DeclareCli(CLI::App& app, CliOptions& o) {
   DeclareGlobalFlags(app, o);
   Subcommands cmd;
   cmd.health = app.add_subcommand("health", "is the server serving?");
   cmd.kernels = app.add_subcommand("kernels", "list the kernels");
-  cmd.info = app.add_subcommand("info", "a kernel's metadata");
-  cmd.info->add_option("name", o.name)->required();
-  cmd.del = app.add_subcommand("delete", "delete a kernel (token)");
-  cmd.del->add_option("name", o.name)->required();
-  cmd.value = app.add_subcommand("value", "V at one state");
-  cmd.value->add_option("name", o.name)->required();
+  cmd.info = AddSubcommandOn(app, "info", "a kernel's metadata", "name", o.name);
+  cmd.del = AddSubcommandOn(app, "delete", "delete a kernel (token)", "name", o.name);
+  cmd.value = AddSubcommandOn(app, "value", "V at one state", "name", o.name);
   cmd.value->add_option("--at", o.at, "AXIS=VALUE, every axis, in its unit")->required();
   cmd.feedback = app.add_subcommand("feedback", "u*, v* of eqs. (12)/(13) at one state");
   DeclareFeedbackFlags(*cmd.feedback, o);
-  cmd.slice = app.add_subcommand("slice", "a 2-D slice as PNG");
-  cmd.slice->add_option("name", o.name)->required();
+  cmd.slice = AddSubcommandOn(app, "slice", "a 2-D slice as PNG", "name", o.name);
   cmd.slice->add_option("--x", o.x_axis)->required();
   cmd.slice->add_option("--y", o.y_axis)->required();
   cmd.slice->add_option("--at", o.at, "AXIS=VALUE for a fixed axis (default: its middle)");
   cmd.slice->add_option("--png", o.out, "PNG file")->required();
-  cmd.download = app.add_subcommand("download", "fetch the kernel file");
-  cmd.download->add_option("name", o.name)->required();
+  cmd.download = AddSubcommandOn(app, "download", "fetch the kernel file", "name", o.name);
   cmd.download->add_option("-o,--output", o.out, "file to write")->required();
   cmd.solve = app.add_subcommand("solve", "submit a problem spec (token)");
   cmd.solve->add_option("spec", o.spec_path, "problem spec (JSON)")->required();
   cmd.solve->add_option("--name", o.job_name, "kernel name in the store (default job-ID)");
   cmd.solve->add_flag("--wait", o.wait, "follow the job until it ends");
   cmd.jobs = app.add_subcommand("jobs", "list the jobs");
-  cmd.job = app.add_subcommand("job", "one job");
-  cmd.job->add_option("id", o.id)->required();
-  cmd.watch = app.add_subcommand("watch", "follow a job until it ends");
-  cmd.watch->add_option("id", o.id)->required();
-  cmd.cancel = app.add_subcommand("cancel", "cancel a job (token)");
-  cmd.cancel->add_option("id", o.id)->required();
+  cmd.job = AddSubcommandOn(app, "job", "one job", "id", o.id);
+  cmd.watch = AddSubcommandOn(app, "watch", "follow a job until it ends", "id", o.id);
+  cmd.cancel = AddSubcommandOn(app, "cancel", "cancel a job (token)", "id", o.id);
   return cmd;
 }
 
