@@ -87,6 +87,14 @@ class Dynamics {
   // Constraint MODEL. Models without one return false.
   virtual bool has_constraint() const { return false; }
   virtual double Constraint(absl::Span<const double> /*x*/) const { return 0.0; }
+
+  // A slow store of the model that a short look-ahead barely sees change but that decides
+  // where the state can go later (the aircraft's total energy height h + V_K^2 / (2 g), m:
+  // thrust and drag change it over tens of seconds, the exchange of height for speed not at
+  // all). The look-ahead feedback can break its last ties by the least change of it
+  // (FeedbackPolicy::least_energy_change). Models without one return false.
+  virtual bool has_energy() const { return false; }
+  virtual double Energy(absl::Span<const double> /*x*/) const { return 0.0; }
 };
 
 using Parameters = std::map<std::string, double>;

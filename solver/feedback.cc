@@ -81,8 +81,10 @@ class Decision {
   // each one's end.
   struct Ahead {
     std::vector<double> along, end;
+    std::vector<double> end_energy;  // the model's energy at each one's end (if it has one)
     double worst_along() const { return *std::max_element(along.begin(), along.end()); }
-    double worst_end() const { return *std::max_element(end.begin(), end.end()); }
+    // Beyond the kernel only (V clamped at 0): every end inside it is as good as another.
+    double worst_end() const { return std::max(0.0, *std::max_element(end.begin(), end.end())); }
   };
   // Stops early, returning nothing, once some value along it exceeds `bound`: the worst-along
   // value then exceeds it too, which is all a caller with that bound needs to know.
@@ -91,13 +93,16 @@ class Decision {
   // `candidate` (optional) is u's index among the controls: its first steps are the table's.
   std::optional<Ahead> LookAhead(absl::Span<const double> u, double bound = kInf,
                                  const std::vector<size_t>* order = nullptr,
-                                 std::optional<size_t> candidate = std::nullopt) {
+                                 std::optional<size_t> candidate = std::nullopt,
+                                 bool extra_only = false) {
     Ahead r;
     const size_t nw = num_disturbances_;
-    r.along.assign(nw, -kInf);
-    r.end.assign(nw, 0.0);
+    r.along.assign(nw, -kInf);  // -inf: not rolled out (extra_only)
+    r.end.assign(nw, -kInf);
+    if (model_.has_energy()) r.end_energy.assign(nw, 0.0);
     for (size_t i = 0; i < nw; ++i) {
       const size_t b = order ? (*order)[i] : i;
+      if (extra_only && b < static_cast<size_t>(game_disturbances_)) continue;
       double value = 0;
       int k = 0;
       if (candidate) {
@@ -118,8 +123,21 @@ class Decision {
         r.along[b] = std::max(r.along[b], value);
       }
       r.end[b] = value;
+      if (!r.end_energy.empty()) r.end_energy[b] = model_.Energy(y_);
     }
     return r;
+  }
+
+  // The model's energy change along look-ahead `ahead` under the disturbance met now: the
+  // extra one if given, else the mean over the game's candidates.
+  double EnergyChange(const Ahead& ahead) const {
+    const double start = model_.Energy(x_);
+    if (num_disturbances_ > static_cast<size_t>(game_disturbances_)) {
+      return ahead.end_energy[num_disturbances_ - 1] - start;
+    }
+    double sum = 0;
+    for (size_t b = 0; b < num_disturbances_; ++b) sum += ahead.end_energy[b];
+    return sum / static_cast<double>(num_disturbances_) - start;
   }
 
  private:
@@ -185,6 +203,8 @@ absl::StatusOr<FeedbackPolicy> FeedbackPolicyFromProto(const v1::FeedbackPolicy&
   if (in.has_filter_release()) out.filter_release = in.filter_release();
   out.overriding = in.overriding();
   out.extra_disturbance.assign(in.extra_disturbance().begin(), in.extra_disturbance().end());
+  out.least_energy_change = in.least_energy_change();
+  out.lookahead_extra_only = in.lookahead_extra_only();
   return out;
 }
 
@@ -209,6 +229,8 @@ v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& in) {
   out.set_filter_release(in.filter_release);
   out.set_overriding(in.overriding);
   out.mutable_extra_disturbance()->Add(in.extra_disturbance.begin(), in.extra_disturbance.end());
+  out.set_least_energy_change(in.least_energy_change);
+  out.set_lookahead_extra_only(in.lookahead_extra_only);
   return out;
 }
 
@@ -343,6 +365,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       }
       std::stable_sort(order.begin(), order.end(),
                        [&](size_t i, size_t j) { return minmax[i] < minmax[j]; });
+      const bool extra_only = p.lookahead_extra_only && nw > game;
       std::vector<std::optional<Decision::Ahead>> aheads(nu);
       double best_along = kInf;
       std::vector<size_t> winds(nw);
@@ -351,7 +374,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         for (size_t b = 0; b < nw; ++b) winds[b] = b;
         std::stable_sort(winds.begin(), winds.end(),
                          [&](size_t i, size_t j) { return at(a, i) > at(a, j); });
-        aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds, a);
+        aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds, a, extra_only);
         if (aheads[a]) best_along = std::min(best_along, aheads[a]->worst_along());
       }
       // Within tie_tolerance of the best along: within tie_tolerance of the lowest end, the
@@ -375,14 +398,34 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         }
         return sum;
       };
+      const bool by_energy =
+          p.least_energy_change && model.has_energy() && p.rule == FeedbackRule::kLookahead;
+      auto end_tied = [&](size_t a) {
+        return along_tied(a) && aheads[a]->worst_end() <= best_end + p.tie_tolerance;
+      };
+      auto energy_change = [&](size_t a) { return std::abs(d.EnergyChange(*aheads[a])); };
+      double least_change = kInf;
+      if (by_energy) {
+        for (size_t a = 0; a < nu; ++a) {
+          if (end_tied(a)) least_change = std::min(least_change, energy_change(a));
+        }
+      }
       size_t top = nu;
       for (size_t a = 0; a < nu; ++a) {
-        if (!along_tied(a) || aheads[a]->worst_end() > best_end + p.tie_tolerance) continue;
-        if (top == nu || distance(a) < distance(top)) top = a;
+        if (!end_tied(a)) continue;
+        if (by_energy) {
+          if (energy_change(a) == least_change) {  // the first of the least
+            top = a;
+            break;
+          }
+        } else if (top == nu || distance(a) < distance(top)) {
+          top = a;
+        }
       }
       pick = top;
       r.lookahead_max = aheads[top]->worst_along();
-      chosen_ahead = aheads[top];
+      // Eq. (13)'s ties need the chosen command's look-ahead under every disturbance.
+      chosen_ahead = extra_only ? d.LookAhead(d.control(top)) : aheads[top];
     }
     chosen.assign(d.control(pick).begin(), d.control(pick).end());
     r.minmax = minmax[pick];

@@ -13,8 +13,11 @@
 //    V along their look-ahead: the command and each disturbance candidate held for `lookahead`
 //    seconds, the model integrated in Euler steps of tau (its first step is eq. 12's own
 //    point), V read at every step. Within tie_tolerance of the best of those, the lowest worst V
-//    at the look-ahead's end (outside the kernel V is worst at every look-ahead's start, and
-//    only where a command leads tells them apart); then the first. Eq. (13) breaks its ties
+//    at the look-ahead's end beyond the kernel (outside the kernel V is worst at every
+//    look-ahead's start, and only where a command leads tells them apart; V is clamped at 0
+//    there: inside the kernel one end is as good as another, and ranking the ends by a
+//    box-distance V would steer every axis towards the box's centre); then the first, or the
+//    least energy change (least_energy_change below). Eq. (13) breaks its ties
 //    adversarially: the tied disturbance that raises V most along the chosen command's
 //    look-ahead, then at its end, then the first.
 //  - kSafetyFilter: the least-restrictive filter around a nominal command (an autopilot's).
@@ -60,6 +63,22 @@ struct FeedbackPolicy {
   double filter_release = 0.04;
   bool overriding = false;
   std::vector<double> extra_disturbance;  // empty: none
+  // kLookahead: what is still tied after the look-ahead goes to the command that changes the
+  // model's energy (Dynamics::Energy) least by the look-ahead's end, under the disturbance
+  // met now (extra_disturbance; without one, the mean over the game's candidates). A
+  // box-distance V is flat along every axis that does not bind, and thrust moves the energy
+  // too slowly for a short look-ahead's V to see: left to the candidates' order, the energy
+  // wanders until some bound is too near to undo it. Ignored for models without an energy.
+  bool least_energy_change = false;
+  // kLookahead and the filter's override: the look-ahead that ranks the screened commands runs
+  // under extra_disturbance alone (the wind met now) instead of under every candidate. Held
+  // for the whole look-ahead, each of the game's disturbances makes the ranking an open-loop
+  // min-max over seconds: a command is judged against the updraft and the downdraft at once,
+  // as if it could not react to either, and the ranking prefers a command that fits neither
+  // (with a held updraft the aircraft then climbs out). The game's worst case still screens
+  // (eq. 12's own one-step min-max) and decides eq. (13). Without an extra disturbance: every
+  // candidate.
+  bool lookahead_extra_only = false;
 };
 
 // Checks the policy against a model's control and disturbance counts; the error names the

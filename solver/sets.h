@@ -74,6 +74,8 @@ class HoldingDynamics : public Dynamics {
   int held_state(int control) const override { return model_->held_state(control); }
   bool has_constraint() const override { return model_->has_constraint(); }
   double Constraint(absl::Span<const double> x) const override { return model_->Constraint(x); }
+  bool has_energy() const override { return model_->has_energy(); }
+  double Energy(absl::Span<const double> x) const override { return model_->Energy(x); }
 
  private:
   std::shared_ptr<const Dynamics> model_;

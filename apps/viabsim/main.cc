@@ -135,6 +135,14 @@ int main(int argc, char** argv) {
   app.add_option("--tie-tolerance", config.viability.tie_tolerance,
                  "V units: look-ahead values this close count as tied")
       ->capture_default_str();
+  bool lookahead_all_winds = false;
+  app.add_flag("--lookahead-all-winds", lookahead_all_winds,
+               "rank by the look-ahead under every wind candidate of the kernel, not only under "
+               "the wind estimate");
+  bool order_tie_break = false;
+  app.add_flag("--order-tie-break", order_tie_break,
+               "paper mode: what the look-ahead leaves tied keeps Table 4's order (current, "
+               "lower, upper) instead of the least change of the total energy");
   app.add_option("--filter-margin", config.viability.filter_margin,
                  "safety filter: override when V along the nominal's look-ahead exceeds -margin")
       ->capture_default_str();
@@ -162,6 +170,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress output");
   CLI11_PARSE(app, argc, argv);
   config.wind_estimation = !no_wind_estimation;
+  config.viability.least_energy_change = !order_tie_break;
+  config.viability.lookahead_extra_only = !lookahead_all_winds;
   config.sideslip_from_vane = !sideslip_from_ekf;
   if (!alpha_range.empty()) {
     config.viability.alpha_lower = alpha_range[0];

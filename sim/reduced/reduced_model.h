@@ -39,6 +39,13 @@ class ReducedAircraft : public Dynamics {
     return control >= 0 && control < 4 ? kHeld[control] : -1;
   }
 
+  // Total energy height h + V_K^2 / (2 g0), m: kinetic, so that trading height for speed
+  // leaves it alone and only thrust, drag and the wind change it.
+  bool has_energy() const override { return true; }
+  double Energy(absl::Span<const double> x) const override {
+    return x[0] + x[1] * x[1] / (2.0 * aircraft::kG0);
+  }
+
   const aircraft::Aircraft& aircraft() const { return aircraft_; }
   // The attitude gains used at (h, V_K).
   aircraft::ReferenceGains Gains(double h, double v_k) const;

@@ -131,6 +131,8 @@ FeedbackPolicy ViabilityController::Policy(const DecisionInputs& inputs) const {
     p.lookahead = config_.lookahead;
     p.screen_tolerance = config_.screen_tolerance;
     p.tie_tolerance = config_.tie_tolerance;
+    p.lookahead_extra_only = config_.lookahead_extra_only;
+    p.least_energy_change = config_.least_energy_change && config_.mode == ControllerMode::kPaper;
   }
   if (p.rule == FeedbackRule::kSafetyFilter) {
     const ControlCommand& n = *inputs.nominal;

@@ -57,6 +57,11 @@ struct ViabilityControllerConfig {
   // V units: values this close count as equal. 1 % of the demo kernel's depth (V >= -0.29):
   // below it the multilinear interpolation of a coarse grid ranks candidates by noise.
   double tie_tolerance = 0.003;
+  // Paper mode: what the look-ahead leaves tied goes to the least change of the total energy
+  // (FeedbackPolicy::least_energy_change); false: to Table 4's order.
+  bool least_energy_change = true;
+  // The look-ahead ranks under the wind estimate only (FeedbackPolicy::lookahead_extra_only).
+  bool lookahead_extra_only = true;
   double filter_margin = 0.02;   // V units: the filter overrides above -margin
   double filter_release = 0.04;  // V units: ... and hands back below -release
 };

@@ -54,9 +54,11 @@ Rollout RollOut(const Fixture& f, std::vector<double> x, double u, double v, dou
 }
 
 // The look-ahead rule written out exhaustively (no early stops), as the header describes it.
+// `rank_vs` (default: vs) are the disturbances the look-ahead ranks under.
 double ExhaustiveLookahead(const Fixture& f, const std::vector<double>& x, double tau,
                            const std::vector<double>& us, const std::vector<double>& vs,
-                           const FeedbackPolicy& p) {
+                           const FeedbackPolicy& p, std::vector<double> rank_vs = {}) {
+  if (rank_vs.empty()) rank_vs = vs;
   const int steps = static_cast<int>(std::lround(p.lookahead / tau));
   std::vector<double> minmax(us.size(), -kInf);
   for (size_t a = 0; a < us.size(); ++a) {
@@ -68,11 +70,12 @@ double ExhaustiveLookahead(const Fixture& f, const std::vector<double>& x, doubl
   for (size_t a = 0; a < us.size(); ++a) {
     if (minmax[a] > best + p.screen_tolerance) continue;
     worst[a].end = -kInf;
-    for (double v : vs) {
+    for (double v : rank_vs) {
       const Rollout r = RollOut(f, x, us[a], v, tau, steps);
       worst[a].along = std::max(worst[a].along, r.along);
       worst[a].end = std::max(worst[a].end, r.end);
     }
+    worst[a].end = std::max(worst[a].end, 0.0);  // beyond the kernel only
     best_along = std::min(best_along, worst[a].along);
   }
   double best_end = kInf;
@@ -125,6 +128,111 @@ TEST(FeedbackPolicyTest, LookaheadEqualsTheExhaustiveRule) {
   }
   // The rule is not the plain one in disguise.
   EXPECT_GT(differs_from_plain, 0);
+}
+
+// Ranked under the disturbance met now (lookahead_extra_only): the exhaustive rule with the
+// extra disturbance as the look-ahead's only one, while the screen still takes every candidate
+// and the extra one, and eq. (13) still answers one of the game's own disturbances.
+TEST(FeedbackPolicyTest, LookaheadUnderTheDisturbanceMetNow) {
+  const Fixture& f = DoubleIntegrator();
+  const std::vector<double> us = {-1.0, -0.5, 0.0, 0.5, 1.0}, vs = {-0.5, 0.0, 0.5};
+  const CandidateSet controls({us}), disturbances({vs});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> d(-1.1, 1.1);
+  int differs_from_every_wind = 0;
+  for (double met : {-0.4, 0.2}) {
+    FeedbackPolicy p = Lookahead(0.5);
+    p.extra_disturbance = {met};
+    FeedbackPolicy every = p;
+    p.lookahead_extra_only = true;
+    for (int i = 0; i < 150; ++i) {
+      const std::vector<double> x = {d(rng), d(rng)};
+      absl::StatusOr<FeedbackResult> r =
+          ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, &disturbances, &p);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_EQ(r->u[0], ExhaustiveLookahead(f, x, 0.05, us, {-0.5, 0.0, 0.5, met}, p, {met}))
+          << x[0] << " " << x[1];
+      EXPECT_TRUE(r->v[0] == -0.5 || r->v[0] == 0.0 || r->v[0] == 0.5) << r->v[0];
+      absl::StatusOr<FeedbackResult> e =
+          ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, &disturbances, &every);
+      ASSERT_TRUE(e.ok());
+      EXPECT_EQ(e->u[0], ExhaustiveLookahead(f, x, 0.05, us, {-0.5, 0.0, 0.5, met}, every));
+      differs_from_every_wind += e->u[0] != r->u[0];
+    }
+  }
+  EXPECT_GT(differs_from_every_wind, 0);
+}
+
+// The double integrator with an energy, y^2 / 2 (its kinetic energy), for the last tie-break.
+class WithEnergy : public Dynamics {
+ public:
+  explicit WithEnergy(const Dynamics& model) : model_(model) {}
+  const std::vector<Variable>& states() const override { return model_.states(); }
+  const std::vector<Variable>& controls() const override { return model_.controls(); }
+  const std::vector<Variable>& disturbances() const override { return model_.disturbances(); }
+  void Evaluate(absl::Span<const double> x, absl::Span<const double> u, absl::Span<const double> v,
+                absl::Span<double> dx) const override {
+    model_.Evaluate(x, u, v, dx);
+  }
+  bool has_energy() const override { return true; }
+  double Energy(absl::Span<const double> x) const override { return 0.5 * x[1] * x[1]; }
+
+ private:
+  const Dynamics& model_;
+};
+
+// With everything else tied, least_energy_change takes the command whose look-ahead changes the
+// energy least under the disturbance met now (the mean over the game's when none is given);
+// without it, or for a model without an energy, the first candidate.
+TEST(FeedbackPolicyTest, LeastEnergyChangeDecidesWhatTheLookaheadLeavesTied) {
+  const Fixture& f = DoubleIntegrator();
+  const WithEnergy model(*f.problem.model);
+  const std::vector<double> us = {-1.0, -0.5, 0.0, 0.5, 1.0};
+  const CandidateSet controls({us}), disturbances({{-0.5, 0.5}});
+  FeedbackPolicy p = Lookahead(0.5);
+  p.screen_tolerance = p.tie_tolerance = 10;  // everything tied
+  p.least_energy_change = true;
+  // |y^2/2 at the end - y^2/2 now| after 10 Euler steps of 0.05 s under a held u + v.
+  auto change = [&](const std::vector<double>& x, double u, double v) {
+    std::vector<double> y = x, dx(2);
+    for (int k = 0; k < 10; ++k) {
+      model.Evaluate(y, std::vector<double>{u}, std::vector<double>{v}, absl::MakeSpan(dx));
+      for (int i = 0; i < 2; ++i) y[i] += 0.05 * dx[i];
+    }
+    return 0.5 * y[1] * y[1];
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> d(-0.8, 0.8);
+  int not_first = 0;
+  for (int i = 0; i < 60; ++i) {
+    const std::vector<double> x = {d(rng), d(rng)};
+    const double met = d(rng) * 0.5;
+    for (bool with_estimate : {false, true}) {
+      p.extra_disturbance = with_estimate ? std::vector<double>{met} : std::vector<double>{};
+      double best = kInf, expected = NAN;
+      for (double u : us) {
+        const double e0 = 0.5 * x[1] * x[1];
+        const double c = with_estimate
+                             ? std::abs(change(x, u, met) - e0)
+                             : std::abs(0.5 * (change(x, u, -0.5) + change(x, u, 0.5)) - e0);
+        if (c < best) best = c, expected = u;
+      }
+      absl::StatusOr<FeedbackResult> r =
+          ComputeFeedback(f.kernel, model, x, 0.05, &controls, &disturbances, &p);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_EQ(r->u[0], expected) << x[0] << " " << x[1] << " " << with_estimate;
+      not_first += expected != us[0];
+      FeedbackPolicy off = p;
+      off.least_energy_change = false;
+      r = ComputeFeedback(f.kernel, model, x, 0.05, &controls, &disturbances, &off);
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(r->u[0], us[0]);
+      r = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, &disturbances, &p);
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(r->u[0], us[0]);  // no energy: the first
+    }
+  }
+  EXPECT_GT(not_first, 0);
 }
 
 // The filter flies the nominal while its look-ahead stays below -margin, hands back only below
@@ -241,6 +349,8 @@ TEST(FeedbackPolicyTest, ProtoRoundTripAndRuleNames) {
   p.filter_release = 0.02;
   p.overriding = true;
   p.extra_disturbance = {0.1};
+  p.least_energy_change = true;
+  p.lookahead_extra_only = true;
   absl::StatusOr<FeedbackPolicy> back = FeedbackPolicyFromProto(FeedbackPolicyToProto(p));
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(back->rule, p.rule);
@@ -252,6 +362,8 @@ TEST(FeedbackPolicyTest, ProtoRoundTripAndRuleNames) {
   EXPECT_EQ(back->filter_release, p.filter_release);
   EXPECT_EQ(back->overriding, p.overriding);
   EXPECT_EQ(back->extra_disturbance, p.extra_disturbance);
+  EXPECT_EQ(back->least_energy_change, p.least_energy_change);
+  EXPECT_EQ(back->lookahead_extra_only, p.lookahead_extra_only);
   // Unset levels take the defaults; an unknown rule is refused.
   v1::FeedbackPolicy empty;
   absl::StatusOr<FeedbackPolicy> d = FeedbackPolicyFromProto(empty);
