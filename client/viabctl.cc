@@ -215,6 +215,7 @@ struct CliOptions {
   double lookahead = 0, screen_tolerance = 0, tie_tolerance = 0;
   std::vector<double> nominal, extra_disturbance;
   bool overriding = false;
+  bool least_energy_change = false, lookahead_extra_only = false;
 };
 
 // The subcommands, kept to ask which one was parsed.
@@ -258,6 +259,11 @@ void DeclareFeedbackFlags(CLI::App& feedback, CliOptions& o) {
                       "safety-filter: the previous answer overrode (the hysteresis)");
   feedback.add_option("--extra-disturbance", o.extra_disturbance,
                       "one disturbance more for eq. (12), one value per component");
+  feedback.add_flag("--least-energy-change", o.least_energy_change,
+                    "lookahead: what the look-ahead leaves tied goes to the least change of the "
+                    "model's energy");
+  feedback.add_flag("--lookahead-extra-only", o.lookahead_extra_only,
+                    "lookahead, safety-filter: rank under --extra-disturbance alone");
 }
 
 // A subcommand whose one positional argument (a kernel name or a job id) is required.
@@ -362,6 +368,8 @@ absl::StatusOr<FeedbackQuery> FeedbackQueryFromFlags(const CliOptions& o,
     policy.mutable_nominal()->Add(o.nominal.begin(), o.nominal.end());
     policy.set_overriding(o.overriding);
     policy.mutable_extra_disturbance()->Add(o.extra_disturbance.begin(), o.extra_disturbance.end());
+    policy.set_least_energy_change(o.least_energy_change);
+    policy.set_lookahead_extra_only(o.lookahead_extra_only);
     q.policy = policy;
   }
   return q;

@@ -13,10 +13,12 @@
 // first-of-equals rule would decide the flight (eq. 13 kept (-3, -3, -3) m/s). The decision
 // is the solver's (solver/feedback.h), the same in process and on the kernel service:
 //  - kPaper: FeedbackRule::kLookahead. The candidates within screen_tolerance of eq. (12)'s
-//    min-max, ranked by the worst V along a look-ahead (the command and each wind held for
-//    `lookahead` s, Euler steps of tau), then by V at its end; what is still tied keeps the
-//    first in Table 4's order (current, lower, upper): what the aircraft has. Eq. (13): the
-//    tied wind that raises V most along the chosen command's look-ahead (adversarial).
+//    min-max, ranked by the worst V along a look-ahead (the command and the wind estimate held
+//    for `lookahead` s, Euler steps of tau; every wind candidate without an estimate or with
+//    lookahead_extra_only off), then by V at its end beyond the kernel; what is still tied
+//    goes to the least change of the total energy (least_energy_change; off: the first in
+//    Table 4's order, current, lower, upper). Eq. (13): the tied wind that raises V most along
+//    the chosen command's look-ahead (adversarial). docs/section6.md has the measurements.
 //  - kSafetyFilter (beyond the paper, the least-restrictive filter): FeedbackRule::kSafetyFilter
 //    around the caller's autopilot command, this controller keeping the hysteresis state.
 // lookahead = 0: plain eqs. (12)/(13), first of equals.

@@ -266,6 +266,16 @@ class PythonClient(unittest.TestCase):
         extra = viab.FeedbackPolicy("plain", extra_disturbance=[0.25])
         [w] = self.client.feedback("di", [viab.FeedbackQuery([0.5, 0.2], 0.05, policy=extra)])
         self.assertEqual(len(w.u), 1)
+        # The ranking under the estimate alone and the energy tie-break reach the server (the
+        # double integrator has no energy: that flag changes nothing there).
+        met = viab.FeedbackPolicy("lookahead", lookahead_s=0.5, screen_tolerance=0.05,
+                                  tie_tolerance=0.003, extra_disturbance=[0.25],
+                                  lookahead_extra_only=True, least_energy_change=True)
+        proto = met.to_proto()
+        self.assertTrue(proto.lookahead_extra_only and proto.least_energy_change)
+        [m] = self.client.feedback("di", [viab.FeedbackQuery([0.5, 0.2], 0.05, policy=met)])
+        self.assertTrue(math.isfinite(m.lookahead_max))
+        self.assertIn(m.v[0], (-0.5, 0.5))  # eq. (13) answers one of the game's own
 
     def test_feedback_stream_answers_a_bad_request_and_goes_on(self):
         good = [viab.FeedbackQuery([0.5, 0.2], tau=0.05), viab.FeedbackQuery([0, 0], tau=0.05)]

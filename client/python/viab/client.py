@@ -117,6 +117,11 @@ class FeedbackPolicy:
     overriding: bool = False
     #: One disturbance more for eq. (12) only, one value per disturbance component.
     extra_disturbance: Sequence[Number] = ()
+    #: lookahead: what the look-ahead leaves tied goes to the least change of the model's
+    #: energy (the reduced aircraft's h + V_K^2 / 2g).
+    least_energy_change: bool = False
+    #: lookahead, safety-filter: the ranking look-ahead under ``extra_disturbance`` alone.
+    lookahead_extra_only: bool = False
 
     def to_proto(self) -> ppb.FeedbackPolicy:
         name = str(self.rule).upper().replace("-", "_")
@@ -130,6 +135,8 @@ class FeedbackPolicy:
             nominal=[float(u) for u in self.nominal],
             overriding=bool(self.overriding),
             extra_disturbance=[float(w) for w in self.extra_disturbance],
+            least_energy_change=bool(self.least_energy_change),
+            lookahead_extra_only=bool(self.lookahead_extra_only),
         )
         if self.filter_margin is not None:
             p.filter_margin = float(self.filter_margin)
