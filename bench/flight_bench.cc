@@ -34,10 +34,12 @@ LocalKernelOracle& Kernel() {
   return *oracle;
 }
 
-void BM_Flight100s(benchmark::State& state, const char* wind, const char* mode) {
+void BM_Flight100s(benchmark::State& state, const char* wind, const char* mode,
+                   bool all_winds = false) {
   FlightConfig config;
   config.wind = *ParseWindCase(wind);
   config.viability.mode = *ParseControllerMode(mode);
+  config.viability.lookahead_extra_only = !all_winds;
   config.duration = 100.0;
   config.initial_h = 9980;
   config.initial_v_k = 186;
@@ -69,6 +71,14 @@ BENCHMARK_CAPTURE(BM_Flight100s, filter_none, "none", "safety-filter")
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Flight100s, filter_dryden12, "dryden:12", "safety-filter")
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+// The ranking look-ahead under every wind candidate (viabsim --lookahead-all-winds), the rule
+// before it ran under the estimate alone: the ratio is what that change bought.
+BENCHMARK_CAPTURE(BM_Flight100s, all_winds_none, "none", "paper", true)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Flight100s, all_winds_optimal, "optimal", "paper", true)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
 
