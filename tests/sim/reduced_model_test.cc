@@ -156,7 +156,8 @@ TEST(ReducedModelTest, ParametersAreChecked) {
 }
 
 TEST(ReducedModelTest, ShippedSpecsBuild) {
-  for (const char* path : {"reduced_aircraft_demo.json", "reduced_aircraft_paper.json"}) {
+  for (const char* path : {"reduced_aircraft_demo.json", "reduced_aircraft_horizon.json",
+                           "reduced_aircraft_paper.json"}) {
     auto spec = ExampleSpec(path);
     ASSERT_TRUE(spec.ok()) << spec.status();
     auto problem = BuildProblem(*spec, sim::Registry());
