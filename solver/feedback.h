@@ -96,7 +96,8 @@ struct FeedbackResult {
   double minmax = 0;         // max_v L^h[V](x + tau f(x, u, v)) at the chosen u (eq. 12's
                              // min-max for kPlain; the nominal's look-ahead worst if it flies)
   double maxmin = 0;         // max_v min_u of the same table, attained by v
-  double lookahead_max = 0;  // worst V along the chosen command's look-ahead (0: none)
+  double lookahead_max = 0;  // worst V along the chosen command's look-ahead (0: none; with
+                             // lookahead_extra_only, the one under the extra disturbance)
   int tied_controls = 0;     // candidates within screen_tolerance of eq. (12)'s min-max
   bool overriding = false;   // kSafetyFilter: the kernel's command is in force
 };
