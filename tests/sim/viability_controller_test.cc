@@ -288,6 +288,27 @@ TEST(ViabilityControllerTest, WindEstimateJoinsTheDisturbances) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(std::abs(with->worst_wind_b[i]), 3.0) << i;
 }
 
+// Under an updraft (the estimate: w_W = -3 m/s) at trim every thrust ties on V within the
+// look-ahead, and the paper mode's last tie-break takes the least energy gain: the lowest thrust.
+// Table 4's order instead keeps the current thrust, the ratchet of docs/section6.md.
+TEST(ViabilityControllerTest, UnderAnUpdraftTheEnergyTieBreakTakesTheLowestThrust) {
+  std::shared_ptr<KernelOracle> kernel = AircraftKernel();
+  DecisionInputs inputs;
+  inputs.wind_estimate_b = aircraft::Vec3(0.0, 0.0, -3.0);
+  const aircraft::ReducedState x = Trim();
+  ViabilityControllerConfig config;
+  absl::StatusOr<ViabilityController> energy = ViabilityController::Create(config, kernel);
+  config.least_energy_change = false;
+  absl::StatusOr<ViabilityController> order = ViabilityController::Create(config, kernel);
+  ASSERT_TRUE(energy.ok() && order.ok());
+  absl::StatusOr<ViabilityDecision> e = energy->Decide(x, inputs);
+  absl::StatusOr<ViabilityDecision> o = order->Decide(x, inputs);
+  ASSERT_TRUE(e.ok() && o.ok()) << e.status() << o.status();
+  EXPECT_GT(e->tied_controls, 1);
+  EXPECT_DOUBLE_EQ(e->delta_t_c, 0.8);
+  EXPECT_DOUBLE_EQ(o->delta_t_c, x.delta_t);
+}
+
 TEST(ViabilityControllerTest, RefusesBadConfigurationsAndKernels) {
   ViabilityControllerConfig bad_tau;
   bad_tau.tau = 0;
