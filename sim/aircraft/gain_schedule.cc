@@ -65,12 +65,15 @@ absl::StatusOr<GainNode> DesignNode(const Aircraft& aircraft, const GainDesign& 
   const Vec3 travel(lim.aileron_max,
                     std::min(lim.elevator_max - trim.elevator, trim.elevator - lim.elevator_min),
                     lim.rudder_max);
-  const double e = std::atan(d.design_wind / v_k);
+  // The attitude change each pair is designed for: p/mu and q/alpha the kernel's wind step,
+  // r/beta the directional design wind (GainDesign).
+  const Vec3 e(std::atan(d.design_wind / v_k), std::atan(d.design_wind / v_k),
+               std::atan(d.directional_design_wind / v_k));
   const double cap = d.actuator_bandwidth / d.actuator_separation;
   double k[3];
   for (int i = 0; i < 3; ++i) {
     node.omega_dot_max(i) = std::abs(accel(i, i)) * travel(i) * d.authority_fraction;
-    k[i] = std::min(std::sqrt(d.time_scale_separation * node.omega_dot_max(i) / e), cap);
+    k[i] = std::min(std::sqrt(d.time_scale_separation * node.omega_dot_max(i) / e(i)), cap);
   }
   node.gains.k_p = k[0];
   node.gains.k_q = k[1];
@@ -99,7 +102,7 @@ absl::StatusOr<GainSchedule> GainSchedule::Build(const Aircraft& aircraft,
   }
   if (!(design.time_scale_separation > 0 && design.actuator_bandwidth > 0 &&
         design.actuator_separation > 0 && design.design_wind > 0 &&
-        design.authority_fraction > 0)) {
+        design.directional_design_wind > 0 && design.authority_fraction > 0)) {
     return absl::InvalidArgumentError("gain schedule: design parameters must be positive");
   }
   GainSchedule out;

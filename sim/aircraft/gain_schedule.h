@@ -39,7 +39,15 @@ struct GainDesign {
   double actuator_bandwidth = 40.0;     // rad/s (second-order actuators, 40-80 rad/s)
   double actuator_separation = 3.0;     // actuator / rotation loop
   double design_wind = 3.0;             // m/s, the paper's disturbance bound (Table 3)
-  double authority_fraction = 1.0;      // share of the available travel the design may use
+  // m/s, the wind step the directional pair (rudder: r, beta) is designed for: the largest
+  // gust flown (the paper's Dryden 12 m/s), not the kernel's box. beta is no kernel state (the
+  // reduced model holds beta_K = 0 and uses K_alpha and K_mu only), so this loop may be
+  // designed for the air the aircraft meets. Designed for 3 m/s steps it chases 12 m/s
+  // turbulence with the rudder on its stops, and the rudder's roll (Cl_zeta, the dihedral
+  // effect's sign in gusts) takes the aileron's authority (docs/section6.md: the safety
+  // filter kept 3 of 10 such flights inside, 9 of 10 with this).
+  double directional_design_wind = 12.0;
+  double authority_fraction = 1.0;  // share of the available travel the design may use
 };
 
 struct ReferenceGains {
