@@ -83,6 +83,28 @@ TEST_F(GainScheduleTest, CsvOutput) {
   EXPECT_FALSE(schedule_->WriteCsv("/nonexistent-dir/x.csv").ok());
 }
 
+// The directional pair has its own design wind: K_r and K_beta scale with
+// sqrt(atan(3 / V) / atan(W / V)), and the other pairs (the reduced model's K_alpha, K_mu) do not
+// move.
+TEST(GainSchedule, DirectionalPairHasItsOwnDesignWind) {
+  GainDesign same;
+  same.directional_design_wind = same.design_wind;
+  absl::StatusOr<GainSchedule> a = GainSchedule::Build(Aircraft(), same);
+  absl::StatusOr<GainSchedule> b = GainSchedule::Build(Aircraft());  // 12 m/s
+  ASSERT_TRUE(a.ok() && b.ok());
+  for (double v : {160.0, 200.0, 240.0}) {
+    const ReferenceGains ga = a->At(10000, v), gb = b->At(10000, v);
+    const double ratio = std::sqrt(std::atan(3.0 / v) / std::atan(12.0 / v));
+    EXPECT_NEAR(gb.k_r / ga.k_r, ratio, 1e-9) << v;
+    EXPECT_NEAR(gb.k_beta / ga.k_beta, ratio, 1e-9) << v;
+    EXPECT_NEAR(ratio, 0.5, 0.002);
+    EXPECT_EQ(gb.k_alpha, ga.k_alpha);
+    EXPECT_EQ(gb.k_mu, ga.k_mu);
+    EXPECT_EQ(gb.k_p, ga.k_p);
+    EXPECT_EQ(gb.k_q, ga.k_q);
+  }
+}
+
 TEST(GainSchedule, RejectsBadDesigns) {
   GainDesign d;
   d.speeds = {200};
@@ -92,6 +114,9 @@ TEST(GainSchedule, RejectsBadDesigns) {
   EXPECT_FALSE(GainSchedule::Build(Aircraft(), d).ok());
   d = GainDesign();
   d.time_scale_separation = 0;
+  EXPECT_FALSE(GainSchedule::Build(Aircraft(), d).ok());
+  d = GainDesign();
+  d.directional_design_wind = 0;
   EXPECT_FALSE(GainSchedule::Build(Aircraft(), d).ok());
   // A node without trim fails the build and names it.
   d = GainDesign();
