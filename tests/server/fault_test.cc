@@ -118,13 +118,36 @@ std::vector<std::string> TempFiles(const std::string& dir) {
   return out;
 }
 
-TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
-  const std::string store = testing::TempDir("fault-write");
+// Each test's stores, removed when it ends (a failed ASSERT included; the test's ServerProcess,
+// a local of its body, has been killed by then), and its connections.
+class Faults : public ::testing::Test {
+ protected:
+  void TearDown() override {
+    for (const std::string& dir : stores_) fs::remove_all(dir);
+  }
+  std::string NewStore(const std::string& tag) {
+    stores_.push_back(testing::TempDir(tag));
+    return stores_.back();
+  }
+  // A client of `server` in *c (replacing what was there), or the failure.
+  static ::testing::AssertionResult ConnectTo(const ServerProcess& server,
+                                              std::unique_ptr<ViabClient>* c) {
+    absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
+    if (!connected.ok()) return ::testing::AssertionFailure() << connected.status();
+    *c = *std::move(connected);
+    return ::testing::AssertionSuccess();
+  }
+
+ private:
+  std::vector<std::string> stores_;
+};
+
+TEST_F(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
+  const std::string store = NewStore("fault-write");
   ServerProcess server(store, {"--threads", "2", "--checkpoint-every", "600"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  std::unique_ptr<ViabClient> c = *std::move(connected);
+  std::unique_ptr<ViabClient> c;
+  ASSERT_TRUE(ConnectTo(server, &c));
 
   // inotify sees the temporary the moment WriteKernel creates it; writing and fsyncing
   // 5.8 MB takes far longer than the kill, so the process dies with the file half written.
@@ -170,9 +193,7 @@ TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
               static_cast<unsigned long long>(half_bytes));
 
   ASSERT_TRUE(server.Start()) << server.Log();
-  connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  c = *std::move(connected);
+  ASSERT_TRUE(ConnectTo(server, &c));
   EXPECT_FALSE(fs::exists(temp)) << "the temporary was not cleaned up";
   EXPECT_NE(server.Log().find("event=temporary_removed"), std::string::npos) << server.Log();
   auto list = c->ListKernels();
@@ -187,16 +208,14 @@ TEST(Faults, KillNineDuringKernelWriteLeavesNoHalfFile) {
   EXPECT_TRUE(c->Value("big", {{0, 0}}).ok());
   EXPECT_TRUE(TempFiles(store).empty());
   EXPECT_EQ(server.Kill(SIGTERM), 0);
-  fs::remove_all(store);
 }
 
-TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
-  const std::string store = testing::TempDir("fault-corrupt");
+TEST_F(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
+  const std::string store = NewStore("fault-corrupt");
   ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  std::unique_ptr<ViabClient> c = *std::move(connected);
+  std::unique_ptr<ViabClient> c;
+  ASSERT_TRUE(ConnectTo(server, &c));
   ASSERT_TRUE(SolveToSuccess(*c, 201, "di"));
   const std::string good = testing::ReadFile(store + "/di.h5");
   ASSERT_GT(good.size(), 100000u);
@@ -233,27 +252,23 @@ TEST(Faults, CorruptAndTruncatedKernelsAreRefusedTheRestServed) {
   // And on a fresh start: the same refusals, the good kernel served.
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   ASSERT_TRUE(server.Start()) << server.Log();
-  connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  c = *std::move(connected);
+  ASSERT_TRUE(ConnectTo(server, &c));
   list = c->ListKernels();
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->size(), 1u);
   EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());
   EXPECT_EQ(server.Kill(SIGTERM), 0);
-  fs::remove_all(store);
 }
 
 // A served kernel's file damaged in place after it was loaded: the rescan refuses the file and
 // Value goes on from the verified copy in memory, and Download sends none of the damaged bytes:
 // DATA_LOSS before the first chunk, no file written by the client. Restored, it downloads again.
-TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
-  const std::string store = testing::TempDir("fault-download");
+TEST_F(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
+  const std::string store = NewStore("fault-download");
   ServerProcess server(store, {"--threads", "2", "--rescan-every", "0.2"});
   ASSERT_TRUE(server.Start()) << server.Log();
-  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  std::unique_ptr<ViabClient> c = *std::move(connected);
+  std::unique_ptr<ViabClient> c;
+  ASSERT_TRUE(ConnectTo(server, &c));
   ASSERT_TRUE(SolveToSuccess(*c, 201, "di"));
   const std::string path = store + "/di.h5";
   const std::string good = testing::ReadFile(path);
@@ -306,15 +321,14 @@ TEST(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
   EXPECT_EQ(testing::ReadFile(out), good);
   fs::remove(out);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
-  fs::remove_all(store);
 }
 
 // A job database that is not one (here: overwritten with junk) does not keep viabd from
 // serving its intact kernels: it is moved aside as jobs.db.corrupt-<UTC time> with an error
 // line, a fresh job table starts, and new job ids start after the ids of the job files left
 // in .jobs/ (so no new job takes over a lost job's checkpoint).
-TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
-  const std::string store = testing::TempDir("fault-jobsdb");
+TEST_F(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
+  const std::string store = NewStore("fault-jobsdb");
   // One solve thread: two OpenMP threads spinning at their barriers crawl on a loaded 2-core
   // machine, and these solves only need to exist.
   ServerProcess server(store, {"--threads", "1"});
@@ -341,9 +355,8 @@ TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
   EXPECT_EQ(testing::ReadFile(aside[0]), junk);  // kept as it was, for a salvage
   EXPECT_NE(log.find(aside[0]), std::string::npos) << "the line names where it went\n" << log;
 
-  absl::StatusOr<std::unique_ptr<ViabClient>> connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  std::unique_ptr<ViabClient> c = *std::move(connected);
+  std::unique_ptr<ViabClient> c;
+  ASSERT_TRUE(ConnectTo(server, &c));
   EXPECT_TRUE(c->Value("di", {{0, 0}}).ok());  // the kernels are intact and served
   absl::StatusOr<std::vector<v1::Job>> listed = c->ListJobs();
   ASSERT_TRUE(listed.ok()) << listed.status();
@@ -358,17 +371,15 @@ TEST(Faults, CorruptJobDatabaseIsMovedAsideAndTheKernelsServed) {
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   // The fresh table is a real one: the next start finds the job, and says nothing of corruption.
   ASSERT_TRUE(server.Start()) << server.Log();
-  connected = Connect(server.target());
-  ASSERT_TRUE(connected.ok()) << connected.status();
-  listed = (*connected)->ListJobs();
+  ASSERT_TRUE(ConnectTo(server, &c));
+  listed = c->ListJobs();
   ASSERT_TRUE(listed.ok()) << listed.status();
   EXPECT_EQ(listed->size(), 1u);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
-  fs::remove_all(store);
 }
 
-TEST(Faults, RestartUnderQueryLoad) {
-  const std::string store = testing::TempDir("fault-restart");
+TEST_F(Faults, RestartUnderQueryLoad) {
+  const std::string store = NewStore("fault-restart");
   ServerProcess server(store, {"--threads", "2"});
   ASSERT_TRUE(server.Start()) << server.Log();
   ASSERT_TRUE(SolveToSuccess(server.target(), 101, "di"));
@@ -436,7 +447,6 @@ TEST(Faults, RestartUnderQueryLoad) {
   std::printf("all clients answered again %.2f s after the last restart\n", recovery);
   EXPECT_TRUE(all);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
-  fs::remove_all(store);
 }
 
 }  // namespace
