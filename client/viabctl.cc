@@ -130,6 +130,7 @@ void PrintInfo(const v1::KernelInfo& k) {
               s.algorithm().empty() ? "upwind" : s.algorithm().c_str(),
               s.soundness().empty() ? "none" : s.soundness().c_str(),
               s.bounds().empty() ? "" : ", bounds ", s.bounds().c_str());
+  if (!s.soundness_note().empty()) std::printf("           (%s)\n", s.soundness_note().c_str());
   std::printf("solver     %s, %s, %llu iterations, stopped: %s, residual %.3e\n",
               s.scheme().c_str(), s.time_step().c_str(),
               static_cast<unsigned long long>(s.iterations()), s.stop_reason().c_str(),

@@ -221,6 +221,7 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
   s->set_extrapolation_undone(k.stats.extrapolation_undone);
   s->set_algorithm(AlgorithmName(k.stats.algorithm));
   s->set_soundness(SoundnessName(k.stats.soundness));
+  s->set_soundness_note(k.stats.soundness_note);
   s->set_bounds(k.stats.bounds);
   info->set_complete(k.complete);
   info->set_nodes(k.grid.size());

@@ -61,29 +61,36 @@ BoundsBox BoxOf(const Grid& grid, const CandidateSet& controls, const CandidateS
   return box;
 }
 
-DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int samples) {
+DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int samples,
+                            uint64_t seed) {
   const int n = static_cast<int>(box.x_lower.size());
   const int np = static_cast<int>(box.u_lower.size());
   const int nq = static_cast<int>(box.v_lower.size());
   DynamicsBounds b = Zero(n, np, nq);
-  std::mt19937_64 rng(20261217);
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   // Half of the samples put the inputs at vertices of their boxes, where f affine in them
-  // takes its extremes.
-  auto draw = [&](const std::vector<double>& lo, const std::vector<double>& hi, bool vertex) {
+  // takes its extremes. The states: a quarter at the box's corners and a quarter on its
+  // faces, where |f| and its derivatives of the aircraft peak (high alpha, high V), the rest
+  // inside.
+  enum Where { kInside, kVertex, kFace };
+  auto draw = [&](const std::vector<double>& lo, const std::vector<double>& hi, Where where) {
     std::vector<double> out(lo.size());
+    const size_t face = lo.empty() ? 0 : static_cast<size_t>(unit(rng) * lo.size()) % lo.size();
     for (size_t i = 0; i < lo.size(); ++i) {
-      const double t = vertex ? (unit(rng) < 0.5 ? 0.0 : 1.0) : unit(rng);
+      const bool at_end = where == kVertex || (where == kFace && i == face);
+      const double t = at_end ? (unit(rng) < 0.5 ? 0.0 : 1.0) : unit(rng);
       out[i] = lo[i] + t * (hi[i] - lo[i]);
     }
     return out;
   };
   std::vector<double> f(n);
   for (int s = 0; s < samples; ++s) {
-    const bool vertex = s % 2 == 0;
-    const std::vector<double> x = draw(box.x_lower, box.x_upper, false);
-    const std::vector<double> u = draw(box.u_lower, box.u_upper, vertex);
-    const std::vector<double> v = draw(box.v_lower, box.v_upper, vertex);
+    const Where inputs = s % 2 == 0 ? kVertex : kInside;
+    const Where state = s % 4 == 1 ? kVertex : s % 4 == 3 ? kFace : kInside;
+    const std::vector<double> x = draw(box.x_lower, box.x_upper, state);
+    const std::vector<double> u = draw(box.u_lower, box.u_upper, inputs);
+    const std::vector<double> v = draw(box.v_lower, box.v_upper, inputs);
     model.Evaluate(x, u, v, absl::MakeSpan(f));
     for (int i = 0; i < n; ++i) b.speed[i] = std::max(b.speed[i], std::abs(f[i]));
     FoldDerivatives(model, x, u, v, 0, box.x_lower, box.x_upper, b.state);

@@ -4,6 +4,7 @@
 #ifndef VIAB_SOLVER_BOUNDS_H_
 #define VIAB_SOLVER_BOUNDS_H_
 
+#include <cstdint>
 #include <string>
 
 #include "absl/status/status.h"
@@ -20,9 +21,15 @@ constexpr double kBoundsSafetyFactor = 1.25;
 // The grid box and the ranges [lower, upper] of the candidate sets.
 BoundsBox BoxOf(const Grid& grid, const CandidateSet& controls, const CandidateSet& disturbances);
 
+// The seed of the estimates ResolveBounds makes (fixed: a solve is reproducible).
+constexpr uint64_t kBoundsSeed = 20261217;
+
 // The largest |f_i| and |df_i/d.| seen at `samples` random points of the box (half of the
-// inputs at vertices of their boxes), by central differences; no safety factor.
-DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int samples = 2000);
+// inputs at vertices of their boxes; a quarter of the states at the box's corners, a quarter
+// on its faces), by central differences; no safety factor. A check of an estimate draws with
+// another seed, or it only sees the estimate's own points again.
+DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int samples = 2000,
+                            uint64_t seed = kBoundsSeed);
 
 struct ResolvedBounds {
   DynamicsBounds bounds;

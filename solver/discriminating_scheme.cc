@@ -387,7 +387,8 @@ void DiscriminatingScheme::InitialValues() {
       }
       double g = -std::numeric_limits<double>::infinity();
       for (int i = 0; i < n; ++i) {
-        if (grid_.axis(i).boundary == Boundary::kPeriodic) continue;
+        // The whole grid's rule: a slab of a ring is cut NOT_VIABLE, but g ignores the angle.
+        if (box.axis(i).boundary == Boundary::kPeriodic) continue;
         const double d = std::abs(x[i] - centre[i]);
         // OUTER: the least g over the node's cell; INNER: the largest g over what the state
         // can reach from the cell within delta.
@@ -407,6 +408,13 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   window_.assign(n, 0);
   PlanColumns();
   Tabulate();
+  // A slab tabulates its own rows: the windows and the emptiness certificate take the whole
+  // grid's figures, so that every process sweeps alike and certifies the same (solver/mpi).
+  for (int i = 0; i < n; ++i) {
+    spread_cells_[i] = p_.subdomain.Max(spread_cells_[i]);
+    most_up_[i] = static_cast<int>(p_.subdomain.Max(most_up_[i]));
+    most_down_[i] = static_cast<int>(p_.subdomain.Max(most_down_[i]));
+  }
   for (int i = 0; i < n; ++i) {
     window_[i] = outer_
                      ? static_cast<int>(std::floor(geo_.margin[i] / grid_.spacing(i) + 0.5 + 1e-9))
@@ -427,8 +435,9 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   // An empty INNER kernel, certified: a finite viable set has a lowest node along each
   // NOT_VIABLE axis, whose reached box (centre +- window) must stay at or above it, so some
   // node must be able to move up by its whole window in one step (and down, for the highest).
+  const Grid& whole = p_.subdomain.whole_grid != nullptr ? *p_.subdomain.whole_grid : grid_;
   for (int i = 0; !outer_ && i < n && empty_reason_.empty(); ++i) {
-    if (grid_.axis(i).boundary != Boundary::kNotViable) continue;
+    if (whole.axis(i).boundary != Boundary::kNotViable) continue;
     const bool up = most_up_[i] < window_[i];
     if (up || most_down_[i] < window_[i]) {
       empty_reason_ =

@@ -9,6 +9,15 @@
 
 namespace viab {
 
+void WithholdUnfinishedClaim(SolveStats& stats) {
+  if (stats.soundness == Soundness::kNone || stats.stop_reason == StopReason::kFixedPoint) return;
+  stats.soundness_note =
+      absl::StrCat("not a fixed point (stopped: ", StopReasonName(stats.stop_reason), " after ",
+                   stats.iterations, " sweeps): a ", SoundnessName(stats.soundness),
+                   " claim needs the exact fixed point; resume the solve to reach it");
+  stats.soundness = Soundness::kNone;
+}
+
 // Dispatched (cpu_dispatch.h): the corner gather and the contraction are its vector loops, and
 // every query of a flight's feedback runs through here.
 VIAB_CPU_CLONES double Kernel::Value(absl::Span<const double> x) const {

@@ -21,6 +21,8 @@ namespace viab {
 struct SolveStats {
   AlgorithmKind algorithm = AlgorithmKind::kUpwind;
   Soundness soundness = Soundness::kNone;
+  // Why the algorithm's claim was withheld (e.g. stopped before its fixed point); "" if not.
+  std::string soundness_note;
   std::string bounds;  // the soundness constants: "declared" | "estimated" | ""
   SchemeKind scheme = SchemeKind::kFast;
   TimeStepKind time_step = TimeStepKind::kLocalCfl;
@@ -42,6 +44,12 @@ struct SolveStats {
   std::vector<double> residual_history;  // per sweep, per 0.01 s
   std::vector<int64_t> kernel_history;   // nodes with V <= 0 after each sweep
 };
+
+// Only OUTER's and INNER's exact fixed points carry their claims (docs/solver.md, "Kernel
+// algorithms"): INNER's earlier iterates lie below its fixed point (their sets are larger),
+// and a stopped solve's claim would be on faith. Any other stop sets soundness "none" and
+// says why in soundness_note. Applied where kernels are made and where they are read.
+void WithholdUnfinishedClaim(SolveStats& stats);
 
 struct Kernel {
   std::string name;

@@ -294,6 +294,7 @@ bool WriteFile(const Kernel& k, const std::string& path) {
     Handle st(H5Gcreate2(f, "stats", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     ok = ok && st.ok() && WriteStringAttr(st.get(), "algorithm", AlgorithmName(s.algorithm)) &&
          WriteStringAttr(st.get(), "soundness", SoundnessName(s.soundness)) &&
+         WriteStringAttr(st.get(), "soundness_note", s.soundness_note) &&
          WriteStringAttr(st.get(), "bounds", s.bounds) &&
          WriteStringAttr(st.get(), "scheme", SchemeName(s.scheme)) &&
          WriteStringAttr(st.get(), "time_step", TimeStepName(s.time_step)) &&
@@ -564,10 +565,11 @@ absl::Status ReadStats(hid_t f, Kernel& k) {
   };
   // Files written before the kernel algorithms existed are eq. (9)'s, with no claim.
   std::string scheme, time_step, stop_reason, algorithm = "upwind", soundness = "none";
-  for (Text t : {Text{"scheme", &scheme, false}, Text{"time_step", &time_step, false},
-                 Text{"description", &s.description, false},
-                 Text{"stop_reason", &stop_reason, false}, Text{"algorithm", &algorithm, true},
-                 Text{"soundness", &soundness, true}, Text{"bounds", &s.bounds, true}}) {
+  for (Text t :
+       {Text{"scheme", &scheme, false}, Text{"time_step", &time_step, false},
+        Text{"description", &s.description, false}, Text{"stop_reason", &stop_reason, false},
+        Text{"algorithm", &algorithm, true}, Text{"soundness", &soundness, true},
+        Text{"bounds", &s.bounds, true}, Text{"soundness_note", &s.soundness_note, true}}) {
     if (t.optional && H5Aexists(st.get(), t.name) <= 0) continue;
     ASSIGN_OR_RETURN(auto text, ReadStringAttr(st.get(), t.name));
     *t.out = text;
@@ -596,6 +598,8 @@ absl::Status ReadStats(hid_t f, Kernel& k) {
                    ReadScalarAttr<uint64_t>(st.get(), "iterations", H5T_NATIVE_UINT64));
   s.threads = threads;
   s.iterations = iterations;
+  // Files written before the claim was withheld from unfinished solves (issue 25, D2).
+  WithholdUnfinishedClaim(s);
   // Files written before tail extrapolation existed have no account of it.
   if (H5Aexists(st.get(), "acceleration") > 0) {
     ASSIGN_OR_RETURN(auto acceleration, ReadStringAttr(st.get(), "acceleration"));

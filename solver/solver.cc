@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "base/status_macros.h"
 #include "solver/acceleration.h"
 #include "solver/scheme.h"
 
@@ -70,6 +71,33 @@ absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint) {
       checkpoint.disturbances.all_values() != problem.disturbances.all_values()) {
     return absl::InvalidArgumentError("resume: checkpoint has other candidate sets");
   }
+  // OUTER's iterates rise towards its least fixed point, and only a start below it stops
+  // there: a start from another algorithm's values (eq. 9's, INNER's) or another delta's
+  // stops at a post-fixed point above it, a smaller set than the outer bound. So a resume
+  // must continue the same iteration: same algorithm here, same delta and bounds once the
+  // scheme is built (CheckResumableScheme).
+  const AlgorithmKind asked = problem.settings.algorithm;
+  if (checkpoint.stats.algorithm != asked) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "resume: checkpoint was solved with algorithm ", AlgorithmName(checkpoint.stats.algorithm),
+        ", the spec asks for ", AlgorithmName(asked),
+        " (a kernel algorithm continues only its own iteration; solve without resume)"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckResumableScheme(const Scheme& scheme, const Kernel& checkpoint) {
+  const SolveStats& was = checkpoint.stats;
+  if (was.algorithm == AlgorithmKind::kUpwind) return absl::OkStatus();
+  if (was.delta_min != scheme.min_delta() || was.delta_max != scheme.max_delta()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "resume: checkpoint was solved with delta ", was.delta_min, " s, this solve's is ",
+        scheme.min_delta(), " s (solver.time_step / fixed_delta_s differ; solve without resume)"));
+  }
+  if (was.bounds != scheme.bounds_source()) {
+    return absl::InvalidArgumentError(absl::StrCat("resume: checkpoint's bounds were ", was.bounds,
+                                                   ", this solve's are ", scheme.bounds_source()));
+  }
   return absl::OkStatus();
 }
 
@@ -112,8 +140,10 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
   const bool root = collective.root();
   SolveStats stats;
   if (resume != nullptr) stats = resume->stats;
+  if (resume != nullptr) RETURN_IF_ERROR(CheckResumableScheme(scheme, *resume));
   stats.algorithm = set.algorithm;
   stats.soundness = scheme.soundness();
+  stats.soundness_note.clear();
   stats.bounds = scheme.bounds_source();
   stats.scheme = set.scheme;
   stats.time_step = set.algorithm == AlgorithmKind::kUpwind ? set.time_step
@@ -220,6 +250,7 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
         SolveStats partial = stats;
         partial.wall_seconds = previous_wall + Seconds(start);
         partial.stop_reason = StopReason::kCheckpoint;
+        WithholdUnfinishedClaim(partial);
         control.on_checkpoint(KernelFromValues(problem, std::move(all), partial, false));
       }
       last_checkpoint = Clock::now();
@@ -229,6 +260,7 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
   std::vector<float> all = collective.Gather(scheme);
   if (!root) return std::optional<Kernel>();
   stats.wall_seconds = previous_wall + Seconds(start);
+  WithholdUnfinishedClaim(stats);
   const bool complete = stats.stop_reason != StopReason::kInterrupted;
   return std::optional<Kernel>(
       KernelFromValues(problem, std::move(all), std::move(stats), complete));

@@ -89,8 +89,11 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
 Kernel KernelFromValues(const Problem& problem, std::vector<float> values, SolveStats stats,
                         bool complete);
 
-// Checks that a checkpoint belongs to this problem (same model, grid and candidates).
+// Checks that a checkpoint belongs to this problem and iteration (same model, grid,
+// candidates and algorithm); the error names what differs.
 absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint);
+// The same for what only the built scheme knows: OUTER's and INNER's delta and bounds.
+absl::Status CheckResumableScheme(const Scheme& scheme, const Kernel& checkpoint);
 
 }  // namespace viab
 

@@ -83,6 +83,7 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
   }
   std::fprintf(out, "algorithm  %s, soundness %s%s%s\n", AlgorithmName(s.algorithm),
                SoundnessName(s.soundness), s.bounds.empty() ? "" : ", bounds ", s.bounds.c_str());
+  if (!s.soundness_note.empty()) std::fprintf(out, "           (%s)\n", s.soundness_note.c_str());
   std::fprintf(out, "solver     %s, time step %s (delta %.3g .. %.3g s), %d threads\n",
                SchemeName(s.scheme), TimeStepName(s.time_step), s.delta_min, s.delta_max,
                s.threads);

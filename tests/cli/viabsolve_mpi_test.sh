@@ -67,6 +67,47 @@ for alg in OUTER INNER; do
       "$tmp/di_$alg.1.h5" "$tmp/di_$alg.$np.h5" 0
   done
 done
+# A PERIODIC axis 0 (the cut runs round a ring): a slab is cut NOT_VIABLE, but g must not
+# constrain the angle (issue 25, D4: INNER held 77.63 % in one process and 38.81 % on 2 ranks),
+# and the windows and INNER's emptiness certificate are the whole grid's, not a slab's (D5).
+cat >"$tmp/chain_ring.json" <<'JSON'
+{"model": "linear_chain", "parameters": {"states": 3, "damping": 0.5},
+ "axes": [{"lower": -1, "upper": 1, "nodes": 41, "boundary": "PERIODIC"},
+          {"lower": -1, "upper": 1, "nodes": 41}, {"lower": -1, "upper": 1, "nodes": 41}],
+ "controls": [{"lower": -1, "upper": 1, "count": 11}, {"lower": -0.2, "upper": 0.2, "count": 3},
+              {"lower": -0.2, "upper": 0.2, "count": 3}],
+ "disturbances": [{"lower": -0.2, "upper": 0.2, "count": 2}, {"values": [0]}, {"values": [0]}],
+ "solver": {"time_step": "FIXED", "fixed_delta_s": 0.2}}
+JSON
+for alg in OUTER INNER; do
+  variant "$tmp/chain_ring.json" "$tmp/ring_$alg.json" "d['solver']['algorithm']='$alg'"
+  "$bin" "$tmp/ring_$alg.json" -o "$tmp/ring_$alg.1.h5" --threads 1 -q >"$tmp/ring_$alg.1.out" 2>&1
+  check "ring $alg: one process exits 0" test $? -eq 0
+  mpi 2 "$bin" "$tmp/ring_$alg.json" -o "$tmp/ring_$alg.2.h5" --threads 1 -q >"$tmp/ring_$alg.2.out" 2>&1
+  check "ring $alg: mpirun -np 2 exits 0" test $? -eq 0
+  check "ring $alg: 2 ranks, the same values" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+    "$tmp/ring_$alg.1.h5" "$tmp/ring_$alg.2.h5" 0
+done
+# The certificate of an empty INNER kernel: the same text from one process and from 2 ranks.
+variant "$tmp/ring_INNER.json" "$tmp/ring_empty.json" "d['solver']['fixed_delta_s']=0.01"
+"$bin" "$tmp/ring_empty.json" -o "$tmp/ring_empty.1.h5" --threads 1 -q >/dev/null 2>&1
+mpi 2 "$bin" "$tmp/ring_empty.json" -o "$tmp/ring_empty.2.h5" --threads 1 -q >/dev/null 2>&1
+/usr/bin/python3 - "$tmp/ring_empty.1.h5" "$tmp/ring_empty.2.h5" >"$tmp/ring_empty.txt" <<'PY'
+import re, sys, h5py
+for f in sys.argv[1:]:
+    d = h5py.File(f)["stats"].attrs["description"]
+    d = d.decode() if isinstance(d, bytes) else d
+    m = re.search(r"empty: [^;]*", d)
+    print(m.group(0) if m else "no certificate")
+PY
+check "ring INNER, empty: one process certifies it" grep -q "^empty: along" "$tmp/ring_empty.txt"
+check "ring INNER, empty: 2 ranks certify the same" test "$(sort -u "$tmp/ring_empty.txt" | wc -l)" -eq 1
+# An INNER stopped early keeps no claim, under MPI as in one process (D2).
+variant "$tmp/ring_INNER.json" "$tmp/ring_early.json" "d['solver']['max_iterations']=2"
+mpi 2 "$bin" "$tmp/ring_early.json" -o "$tmp/ring_early.h5" --threads 1 >"$tmp/ring_early.out" 2>&1
+check "INNER stopped early under MPI: soundness none" grep -q "soundness none" "$tmp/ring_early.out"
+check "INNER stopped early under MPI: says why" grep -q "not a fixed point" "$tmp/ring_early.out"
+
 # Too thin a grid for the ghost layers: refused, naming the axis and the depth.
 variant "$tmp/di_OUTER.json" "$tmp/di_thin.json" "d['axes'][0]['nodes']=11"
 mpi 3 "$bin" "$tmp/di_thin.json" -o "$tmp/di_thin.h5" -q >"$tmp/di_thin.out" 2>&1

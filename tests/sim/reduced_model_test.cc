@@ -305,8 +305,10 @@ namespace viab {
 namespace {
 
 // The reduced aircraft declares no bounds: OUTER and INNER estimate them from 2,000 samples
-// times kBoundsSafetyFactor. A sample ten times denser must not find a larger value anywhere
-// (else the soundness claims' constants would be too small).
+// times kBoundsSafetyFactor. A sample ten times denser, drawn with another seed (the same
+// seed would only see the estimate's own 2,000 points again) and a quarter of it at the box's
+// corners and a quarter on its faces (where the aircraft's |f| peaks), must not find a larger
+// value anywhere (else the soundness claims' constants would be too small).
 TEST(ReducedModelTest, EstimatedBoundsCoverADenserSample) {
   absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();
@@ -315,7 +317,8 @@ TEST(ReducedModelTest, EstimatedBoundsCoverADenserSample) {
   const BoundsBox box = BoxOf(p->grid, p->controls, p->disturbances);
   const ResolvedBounds used = ResolveBounds(*p->model, box);
   ASSERT_EQ(used.source, "estimated");
-  const DynamicsBounds dense = SampleBounds(*p->model, box, 20000);
+  const uint64_t independent_seed = kBoundsSeed + 1;
+  const DynamicsBounds dense = SampleBounds(*p->model, box, 20000, independent_seed);
   const auto& names = p->model->states();
   for (size_t i = 0; i < names.size(); ++i) {
     EXPECT_GE(used.bounds.speed[i], dense.speed[i]) << "|f| of " << names[i].name;

@@ -265,5 +265,73 @@ TEST(DiscriminatingTest, GeometryFollowsItsFormulas) {
   EXPECT_LT(preset.delta, 1.0);
 }
 
+// Issue 25, D1: OUTER rises towards its least fixed point and stops at the first sweep that
+// changes nothing, so a start above it (eq. 9's kernel of the same spec: 77.10 % against
+// 94.63 %, 63 exact-kernel nodes lost) stops at a smaller, unsound set. A resume across
+// algorithms or deltas is refused by name; one of the same iteration reaches the fresh result.
+TEST(DiscriminatingTest, ResumeContinuesOnlyTheSameIteration) {
+  const Problem outer = MustBuild(DoubleIntegrator(101, "OUTER"));
+  const Kernel upwind = MustSolve(MustBuild(DoubleIntegrator(101, "UPWIND")));
+  absl::StatusOr<Kernel> across = Solve(outer, {}, &upwind);
+  ASSERT_FALSE(across.ok());
+  EXPECT_NE(across.status().message().find("algorithm upwind"), std::string::npos)
+      << across.status();
+  const Kernel inner = MustSolve(MustBuild(DoubleIntegrator(101, "INNER")));
+  EXPECT_FALSE(Solve(outer, {}, &inner).ok());
+
+  Problem other_delta = outer;
+  other_delta.settings.time_step = TimeStepKind::kFixed;
+  other_delta.settings.fixed_delta = 0.05;
+  Problem early = outer;
+  early.settings.max_iterations = 3;
+  const Kernel part = MustSolve(early);
+  absl::StatusOr<Kernel> moved = Solve(other_delta, {}, &part);
+  ASSERT_FALSE(moved.ok());
+  EXPECT_NE(moved.status().message().find("delta"), std::string::npos) << moved.status();
+
+  const Kernel fresh = MustSolve(outer);
+  absl::StatusOr<Kernel> resumed = Solve(outer, {}, &part);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->stats.stop_reason, StopReason::kFixedPoint);
+  EXPECT_EQ(resumed->stats.soundness, Soundness::kOuter);
+  EXPECT_EQ(resumed->values, fresh.values);
+  EXPECT_EQ(Classify(*resumed).missed, 0);
+}
+
+// Issue 25, D2: an INNER stopped by max_iterations after 5 sweeps held 71.75 % of the nodes
+// against 38.97 % at its fixed point, 12 of them outside the exact kernel, and still said
+// "inner". Only the fixed point keeps the claim, in the kernel and in its file.
+TEST(DiscriminatingTest, OnlyTheFixedPointKeepsTheClaim) {
+  for (const char* algorithm : {"OUTER", "INNER"}) {
+    SCOPED_TRACE(algorithm);
+    Problem p = MustBuild(DoubleIntegrator(101, algorithm));
+    p.settings.max_iterations = 5;
+    const Kernel k = MustSolve(p);
+    ASSERT_EQ(k.stats.stop_reason, StopReason::kMaxIterations);
+    EXPECT_EQ(k.stats.soundness, Soundness::kNone);
+    EXPECT_NE(k.stats.soundness_note.find("not a fixed point"), std::string::npos);
+    const std::string path = ::testing::TempDir() + "/early.h5";
+    ASSERT_TRUE(WriteKernel(k, path).ok());
+    absl::StatusOr<Kernel> back = ReadKernel(path);
+    ASSERT_TRUE(back.ok()) << back.status();
+    EXPECT_EQ(back->stats.soundness, Soundness::kNone);
+    EXPECT_EQ(back->stats.soundness_note, k.stats.soundness_note);
+    // A file written before the rule, claiming INNER at an early stop, reads as none.
+    Kernel old = k;
+    old.stats.soundness = std::string(algorithm) == "INNER" ? Soundness::kInner : Soundness::kOuter;
+    old.stats.soundness_note.clear();
+    ASSERT_TRUE(WriteKernel(old, path).ok());
+    back = ReadKernel(path);
+    ASSERT_TRUE(back.ok()) << back.status();
+    EXPECT_EQ(back->stats.soundness, Soundness::kNone);
+  }
+  // The same stop by wall time, and a checkpoint handed out during the solve.
+  Problem p = MustBuild(DoubleIntegrator(101, "INNER"));
+  p.settings.max_wall_time = 1e-9;
+  const Kernel k = MustSolve(p);
+  EXPECT_EQ(k.stats.stop_reason, StopReason::kMaxWallTime);
+  EXPECT_EQ(k.stats.soundness, Soundness::kNone);
+}
+
 }  // namespace
 }  // namespace viab
