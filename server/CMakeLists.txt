@@ -10,6 +10,7 @@ add_library(viab_server
   solve_manager.cc
   solve_launcher.cc
   services.cc
+  grpc_services.cc
   sealed_file.cc
   server.cc
   log.cc

@@ -235,6 +235,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   s->solve_service_ =
       std::make_unique<SolveServiceImpl>(s->manager_.get(), s->auth_.get(), &s->stopping_);
   s->health_service_ = std::make_unique<HealthServiceImpl>(&s->stopping_);
+  s->grpc_kernel_service_ = std::make_unique<GrpcKernelService>(s->kernel_service_.get());
+  s->grpc_solve_service_ = std::make_unique<GrpcSolveService>(s->solve_service_.get());
+  s->grpc_health_service_ = std::make_unique<GrpcHealthService>(s->health_service_.get());
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!options.tls_cert.empty()) {
@@ -299,11 +302,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   // Feedback throughput with 16 clients on 2 cores (docs/performance.md).
   builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS,
                               std::max(2, options.max_pollers));
-  builder.RegisterService(s->kernel_service_.get());
-  builder.RegisterService(s->solve_service_.get());
+  builder.RegisterService(s->grpc_kernel_service_.get());
+  builder.RegisterService(s->grpc_solve_service_.get());
   // Our own grpc.health.v1.Health rather than grpc::EnableDefaultHealthCheckService: the
   // default one carries no descriptor that reflection could describe (docs/server.md).
-  builder.RegisterService(s->health_service_.get());
+  builder.RegisterService(s->grpc_health_service_.get());
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   interceptors.push_back(MetricsInterceptorFactory(s->metrics_.get()));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));

@@ -14,6 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "grpcpp/server.h"
+#include "server/grpc_services.h"
 #include "server/job_store.h"
 #include "server/kernel_store.h"
 #include "server/metrics.h"
@@ -76,6 +77,9 @@ class Server {
   std::unique_ptr<KernelServiceImpl> kernel_service_;
   std::unique_ptr<SolveServiceImpl> solve_service_;
   std::unique_ptr<HealthServiceImpl> health_service_;
+  std::unique_ptr<GrpcKernelService> grpc_kernel_service_;
+  std::unique_ptr<GrpcSolveService> grpc_solve_service_;
+  std::unique_ptr<GrpcHealthService> grpc_health_service_;
   std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<MetricsHttpServer> metrics_http_;

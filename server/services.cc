@@ -24,8 +24,8 @@ constexpr int kCancelCheckEvery = 64;
 // Candidate combinations (u times v) one feedback query may ask for.
 constexpr int64_t kMaxCombinations = int64_t{1} << 20;
 
-grpc::Status Stopped(const grpc::ServerContext* context) {
-  if (context->deadline() <= std::chrono::system_clock::now()) {
+grpc::Status Stopped(const Call& call) {
+  if (call.DeadlinePassed()) {
     return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline exceeded");
   }
   return grpc::Status(grpc::StatusCode::CANCELLED, "call cancelled");
@@ -121,16 +121,15 @@ grpc::Status ToGrpc(const absl::Status& status) {
                       std::string(status.message()));
 }
 
-Authorizer::Result Authorizer::Check(const grpc::ServerContext* context) const {
+Authorizer::Result Authorizer::Check(const Call& call) const {
   if (token_.empty()) return {grpc::Status::OK, "not_required"};
-  const auto& md = context->client_metadata();
-  auto it = md.find("authorization");
-  if (it == md.end()) {
+  const std::optional<std::string> authorization = call.Authorization();
+  if (!authorization) {
     return {grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
                          "this call needs 'authorization: Bearer TOKEN' metadata"),
             "missing"};
   }
-  const std::string given(it->second.data(), it->second.size());
+  const std::string& given = *authorization;
   const std::string expected = "Bearer " + token_;
   // Constant-time comparison: the time taken must not tell how much of the token matched.
   unsigned char diff = given.size() == expected.size() ? 0 : 1;
@@ -141,10 +140,9 @@ Authorizer::Result Authorizer::Check(const grpc::ServerContext* context) const {
   return {grpc::Status::OK, "valid"};
 }
 
-void Audit(const grpc::ServerContext* context, absl::string_view method,
-           const Authorizer::Result& auth, absl::string_view kernel, absl::string_view job,
-           const grpc::Status& outcome) {
-  const std::string peer = context->peer();
+void Audit(const Call& call, absl::string_view method, const Authorizer::Result& auth,
+           absl::string_view kernel, absl::string_view job, const grpc::Status& outcome) {
+  const std::string peer = call.Peer();
   const std::string code =
       absl::StatusCodeToString(static_cast<absl::StatusCode>(outcome.error_code()));
   const absl::string_view short_method = method.substr(method.rfind('/') + 1);
@@ -164,7 +162,7 @@ void Audit(const grpc::ServerContext* context, absl::string_view method,
 
 // KernelService.
 
-grpc::Status KernelServiceImpl::ListKernels(grpc::ServerContext*, const v1::ListKernelsRequest*,
+grpc::Status KernelServiceImpl::ListKernels(const Call&, const v1::ListKernelsRequest*,
                                             v1::ListKernelsResponse* response) {
   for (const auto& k : store_->List()) {
     v1::KernelSummary* s = response->add_kernels();
@@ -178,7 +176,7 @@ grpc::Status KernelServiceImpl::ListKernels(grpc::ServerContext*, const v1::List
   return grpc::Status::OK;
 }
 
-grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKernelRequest* request,
+grpc::Status KernelServiceImpl::GetKernel(const Call&, const v1::GetKernelRequest* request,
                                           v1::KernelInfo* info) {
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk = Lookup(*store_, request->name(), "name");
   if (!lk.ok()) return ToGrpc(lk.status());
@@ -230,21 +228,21 @@ grpc::Status KernelServiceImpl::GetKernel(grpc::ServerContext*, const v1::GetKer
   return grpc::Status::OK;
 }
 
-grpc::Status KernelServiceImpl::DeleteKernel(grpc::ServerContext* context,
+grpc::Status KernelServiceImpl::DeleteKernel(const Call& call,
                                              const v1::DeleteKernelRequest* request,
                                              v1::DeleteKernelResponse*) {
-  const Authorizer::Result auth = auth_->Check(context);
+  const Authorizer::Result auth = auth_->Check(call);
   grpc::Status result = auth.status;
   if (result.ok()) {
     result = request->name().empty()
                  ? grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name: required")
                  : ToGrpc(store_->Delete(request->name()));
   }
-  Audit(context, "viab.v1.KernelService/DeleteKernel", auth, request->name(), "", result);
+  Audit(call, "viab.v1.KernelService/DeleteKernel", auth, request->name(), "", result);
   return result;
 }
 
-grpc::Status KernelServiceImpl::Value(grpc::ServerContext* context, const v1::ValueRequest* request,
+grpc::Status KernelServiceImpl::Value(const Call& call, const v1::ValueRequest* request,
                                       v1::ValueResponse* response) {
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
       Lookup(*store_, request->kernel(), "kernel");
@@ -262,16 +260,15 @@ grpc::Status KernelServiceImpl::Value(grpc::ServerContext* context, const v1::Va
   }
   response->mutable_values()->Reserve(request->states_size());
   for (int i = 0; i < request->states_size(); ++i) {
-    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && context->IsCancelled()) {
-      return Stopped(context);
+    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && call.IsCancelled()) {
+      return Stopped(call);
     }
     response->add_values(k.Value(request->states(i).x()));
   }
   return grpc::Status::OK;
 }
 
-absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
-                                           const v1::FeedbackRequest& request,
+absl::Status KernelServiceImpl::DoFeedback(const Call& call, const v1::FeedbackRequest& request,
                                            v1::FeedbackResponse* response) const {
   ASSIGN_OR_RETURN(std::shared_ptr<const LoadedKernel> lk,
                    Lookup(*store_, request.kernel(), "kernel"));
@@ -293,7 +290,7 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
     }
   }
   for (int i = 0; i < request.queries_size(); ++i) {
-    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && context && context->IsCancelled()) {
+    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && call.IsCancelled()) {
       return absl::CancelledError("call cancelled");
     }
     const v1::FeedbackQuery& q = request.queries(i);
@@ -330,22 +327,21 @@ absl::Status KernelServiceImpl::DoFeedback(grpc::ServerContext* context,
   return absl::OkStatus();
 }
 
-grpc::Status KernelServiceImpl::Feedback(grpc::ServerContext* context,
-                                         const v1::FeedbackRequest* request,
+grpc::Status KernelServiceImpl::Feedback(const Call& call, const v1::FeedbackRequest* request,
                                          v1::FeedbackResponse* response) {
-  absl::Status s = DoFeedback(context, *request, response);
-  if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+  absl::Status s = DoFeedback(call, *request, response);
+  if (s.code() == absl::StatusCode::kCancelled) return Stopped(call);
   return ToGrpc(s);
 }
 
 grpc::Status KernelServiceImpl::FeedbackStream(
-    grpc::ServerContext* context,
-    grpc::ServerReaderWriter<v1::FeedbackResponse, v1::FeedbackRequest>* stream) {
+    const Call& call, const std::function<bool(v1::FeedbackRequest*)>& read,
+    const Writer<v1::FeedbackResponse>& write) {
   v1::FeedbackRequest request;
-  while (stream->Read(&request)) {
+  while (read(&request)) {
     v1::FeedbackResponse response;
-    absl::Status s = DoFeedback(context, request, &response);
-    if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+    absl::Status s = DoFeedback(call, request, &response);
+    if (s.code() == absl::StatusCode::kCancelled) return Stopped(call);
     if (!s.ok()) {
       // A bad request is answered, not fatal: a simulator's loop keeps its stream (a NaN
       // state in one step must not cost it the next), the responses stay one to one with the
@@ -356,13 +352,13 @@ grpc::Status KernelServiceImpl::FeedbackStream(
       response.mutable_error()->set_message(
           absl::StrCat("request tag ", request.tag(), ": ", s.message()));
     }
-    if (!stream->Write(response)) break;
+    if (!write(response)) break;
   }
-  if (context->IsCancelled()) return Stopped(context);
+  if (call.IsCancelled()) return Stopped(call);
   return grpc::Status::OK;
 }
 
-grpc::Status KernelServiceImpl::GetSlice(grpc::ServerContext*, const v1::GetSliceRequest* request,
+grpc::Status KernelServiceImpl::GetSlice(const Call&, const v1::GetSliceRequest* request,
                                          v1::SliceResponse* response) {
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
       Lookup(*store_, request->kernel(), "kernel");
@@ -390,9 +386,8 @@ grpc::Status KernelServiceImpl::GetSlice(grpc::ServerContext*, const v1::GetSlic
   return grpc::Status::OK;
 }
 
-grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
-                                         const v1::DownloadRequest* request,
-                                         grpc::ServerWriter<v1::DownloadChunk>* writer) {
+grpc::Status KernelServiceImpl::Download(const Call& call, const v1::DownloadRequest* request,
+                                         const Writer<v1::DownloadChunk>& write) {
   absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
       Lookup(*store_, request->kernel(), "kernel");
   if (!lk.ok()) return ToGrpc(lk.status());
@@ -411,7 +406,7 @@ grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
     return ToGrpc(absl::Status(file.status().code(), absl::StrCat("kernel '", request->kernel(),
                                                                   "': ", file.status().message())));
   }
-  const auto stop = [context] { return context->IsCancelled(); };
+  const auto stop = [&call] { return call.IsCancelled(); };
   absl::Status s = file->Verify(stop);
   if (s.ok()) {
     const uint64_t total = file->size();
@@ -422,19 +417,19 @@ grpc::Status KernelServiceImpl::Download(grpc::ServerContext* context,
           c.set_offset(offset);
           c.set_data(data);
           c.set_total_bytes(total);
-          return writer->Write(c);
+          return write(c);
         },
         stop);
   }
-  if (s.code() == absl::StatusCode::kCancelled) return Stopped(context);
+  if (s.code() == absl::StatusCode::kCancelled) return Stopped(call);
   return ToGrpc(s);
 }
 
 // SolveService.
 
-grpc::Status SolveServiceImpl::SubmitSolve(grpc::ServerContext* context,
-                                           const v1::SubmitSolveRequest* request, v1::Job* job) {
-  const Authorizer::Result auth = auth_->Check(context);
+grpc::Status SolveServiceImpl::SubmitSolve(const Call& call, const v1::SubmitSolveRequest* request,
+                                           v1::Job* job) {
+  const Authorizer::Result auth = auth_->Check(call);
   grpc::Status result = auth.status;
   if (result.ok() && !request->has_spec()) {
     result = grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "spec: required");
@@ -447,22 +442,20 @@ grpc::Status SolveServiceImpl::SubmitSolve(grpc::ServerContext* context,
       result = ToGrpc(j.status());
     }
   }
-  Audit(context, "viab.v1.SolveService/SubmitSolve", auth,
-        result.ok() ? job->name() : request->name(), result.ok() ? job->id() : "", result);
+  Audit(call, "viab.v1.SolveService/SubmitSolve", auth, result.ok() ? job->name() : request->name(),
+        result.ok() ? job->id() : "", result);
   return result;
 }
 
-grpc::Status SolveServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request,
-                                      v1::Job* job) {
+grpc::Status SolveServiceImpl::GetJob(const Call&, const v1::GetJobRequest* request, v1::Job* job) {
   absl::StatusOr<v1::Job> j = manager_->Get(request->id());
   if (!j.ok()) return ToGrpc(j.status());
   *job = *std::move(j);
   return grpc::Status::OK;
 }
 
-grpc::Status SolveServiceImpl::WatchJob(grpc::ServerContext* context,
-                                        const v1::GetJobRequest* request,
-                                        grpc::ServerWriter<v1::Job>* writer) {
+grpc::Status SolveServiceImpl::WatchJob(const Call& call, const v1::GetJobRequest* request,
+                                        const Writer<v1::Job>& write) {
   uint64_t version = ~uint64_t{0};  // matches no job version: the first wait returns at once
   for (;;) {
     const uint64_t before = version;
@@ -470,9 +463,9 @@ grpc::Status SolveServiceImpl::WatchJob(grpc::ServerContext* context,
     absl::StatusOr<v1::Job> job = manager_->WaitForChange(
         request->id(), &version, std::chrono::steady_clock::now() + std::chrono::milliseconds(250));
     if (!job.ok()) return ToGrpc(job.status());
-    if (context->IsCancelled()) return Stopped(context);
+    if (call.IsCancelled()) return Stopped(call);
     if (version != before || IsFinal(job->state())) {
-      if (!writer->Write(*job)) return Stopped(context);
+      if (!write(*job)) return Stopped(call);
       if (IsFinal(job->state())) return grpc::Status::OK;
     }
     if (stopping_->load()) {
@@ -482,9 +475,9 @@ grpc::Status SolveServiceImpl::WatchJob(grpc::ServerContext* context,
   }
 }
 
-grpc::Status SolveServiceImpl::CancelJob(grpc::ServerContext* context,
-                                         const v1::CancelJobRequest* request, v1::Job* job) {
-  const Authorizer::Result auth = auth_->Check(context);
+grpc::Status SolveServiceImpl::CancelJob(const Call& call, const v1::CancelJobRequest* request,
+                                         v1::Job* job) {
+  const Authorizer::Result auth = auth_->Check(call);
   grpc::Status result = auth.status;
   if (result.ok()) {
     absl::StatusOr<v1::Job> j = manager_->Cancel(request->id());
@@ -494,12 +487,12 @@ grpc::Status SolveServiceImpl::CancelJob(grpc::ServerContext* context,
       result = ToGrpc(j.status());
     }
   }
-  Audit(context, "viab.v1.SolveService/CancelJob", auth, result.ok() ? job->name() : "",
-        request->id(), result);
+  Audit(call, "viab.v1.SolveService/CancelJob", auth, result.ok() ? job->name() : "", request->id(),
+        result);
   return result;
 }
 
-grpc::Status SolveServiceImpl::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,
+grpc::Status SolveServiceImpl::ListJobs(const Call&, const v1::ListJobsRequest*,
                                         v1::ListJobsResponse* response) {
   for (v1::Job& j : manager_->List()) *response->add_jobs() = std::move(j);
   return grpc::Status::OK;
@@ -515,7 +508,7 @@ bool KnownService(const std::string& s) {
 }
 }  // namespace
 
-grpc::Status HealthServiceImpl::Check(grpc::ServerContext*,
+grpc::Status HealthServiceImpl::Check(const Call&,
                                       const grpc::health::v1::HealthCheckRequest* request,
                                       HealthCheckResponse* response) {
   if (!KnownService(request->service())) {
@@ -527,11 +520,11 @@ grpc::Status HealthServiceImpl::Check(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status HealthServiceImpl::Watch(grpc::ServerContext* context,
+grpc::Status HealthServiceImpl::Watch(const Call& call,
                                       const grpc::health::v1::HealthCheckRequest* request,
-                                      grpc::ServerWriter<HealthCheckResponse>* writer) {
+                                      const Writer<HealthCheckResponse>& write) {
   HealthCheckResponse::ServingStatus last = HealthCheckResponse::UNKNOWN;
-  while (!context->IsCancelled()) {
+  while (!call.IsCancelled()) {
     HealthCheckResponse::ServingStatus now = !KnownService(request->service())
                                                  ? HealthCheckResponse::SERVICE_UNKNOWN
                                              : stopping_->load() ? HealthCheckResponse::NOT_SERVING
@@ -539,7 +532,7 @@ grpc::Status HealthServiceImpl::Watch(grpc::ServerContext* context,
     if (now != last) {
       HealthCheckResponse r;
       r.set_status(now);
-      if (!writer->Write(r)) break;
+      if (!write(r)) break;
       last = now;
     }
     if (now == HealthCheckResponse::NOT_SERVING) break;
