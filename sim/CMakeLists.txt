@@ -30,8 +30,8 @@ target_link_libraries(viab_aircraft
   PRIVATE viab_base absl::strings absl::str_format viab_warnings viab_optimise)
 
 # The paper's reduced 7-state model (eqs. 14-32), registered into the solver as
-# "reduced_aircraft".
-add_library(viab_reduced_model STATIC reduced/reduced_model.cc)
+# "reduced_aircraft", and its sub-games (issue 25, route A).
+add_library(viab_reduced_model STATIC reduced/reduced_model.cc reduced/sub_games.cc)
 viab_target_includes(viab_reduced_model sim/reduced)
 target_link_libraries(viab_reduced_model
   PUBLIC viab_aircraft viab_solver

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "sim/reduced/sub_games.h"
 
 namespace viab {
 namespace {
@@ -82,13 +83,29 @@ Structure ReducedAircraft::structure() const {
   return s;
 }
 
+bool ReducedAircraft::RateDependsOnState(int i, int j) {
+  // Rows: hdot, V_Kdot, gamma_Kdot, chi_Kdot, alpha_Kdot, mu_Kdot, delta_Tdot; columns the
+  // states in order. The forces see h (atmosphere), V_K, gamma_K (gravity in K), alpha_K and
+  // mu_K (the rotations, the wind in B) and delta_T (thrust); the lags see their own state
+  // and the gain schedule's (h, V_K); the engine sees the airspeed (V_K, alpha_K, the wind).
+  static constexpr bool kDepends[7][7] = {{false, true, true, false, false, false, false},
+                                          {true, true, true, false, true, true, true},
+                                          {true, true, true, false, true, true, true},
+                                          {true, true, true, false, true, true, true},
+                                          {true, true, false, false, true, false, false},
+                                          {true, true, false, false, false, true, false},
+                                          {true, true, false, false, true, false, true}};
+  return i >= 0 && i < 7 && j >= 0 && j < 7 && kDepends[i][j];
+}
+
 absl::Status RegisterAircraftModels(ModelRegistry& registry) {
-  return registry.Register(
+  RETURN_IF_ERROR(registry.Register(
       {"reduced_aircraft", "the paper's 7-state reduced transport aircraft (eqs. 14-32)",
        [](const Parameters& p) -> absl::StatusOr<std::unique_ptr<Dynamics>> {
          ASSIGN_OR_RETURN(std::unique_ptr<ReducedAircraft> m, ReducedAircraft::Create(p));
          return std::unique_ptr<Dynamics>(std::move(m));
-       }});
+       }}));
+  return RegisterReducedSubGames(registry);
 }
 
 }  // namespace viab

@@ -30,6 +30,10 @@ class ReducedAircraft : public Dynamics {
   void Evaluate(absl::Span<const double> x, absl::Span<const double> u, absl::Span<const double> v,
                 absl::Span<double> dx) const override;
   Structure structure() const override;
+  // Whether rate i depends on state j at all (Structure says so only per state, for all the
+  // rates together): what a sub-game (sub_games.h) needs to know which coupling inputs each
+  // of its rates sees. ReducedModelTest checks it numerically.
+  static bool RateDependsOnState(int i, int j);
   // The commands enter eq. (32) and the engine lag linearly (inside the engine's command
   // range); the wind enters the aerodynamics nonlinearly, so bounds are estimated.
   bool affine_in_controls() const override { return true; }
@@ -64,7 +68,8 @@ class ReducedAircraft : public Dynamics {
   std::vector<Variable> disturbances_ = {{"u_W", "m/s"}, {"v_W", "m/s"}, {"w_W", "m/s"}};
 };
 
-// Registers "reduced_aircraft" (ALREADY_EXISTS if the name is taken).
+// Registers "reduced_aircraft" and its sub-games (sim/reduced/sub_games.h: reduced_longitudinal,
+// reduced_lateral, reduced_fast, reduced_energy); ALREADY_EXISTS if a name is taken.
 absl::Status RegisterAircraftModels(ModelRegistry& registry);
 
 }  // namespace viab

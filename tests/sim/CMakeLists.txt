@@ -21,6 +21,13 @@ target_link_libraries(reduced_model_test PRIVATE viab_reduced_model viab_viabili
 target_compile_definitions(reduced_model_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(reduced_model_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
 
+# The reduced aircraft's sub-games (issue 25, route A) against the 7-state model.
+add_executable(sub_games_test sub_games_test.cc)
+target_link_libraries(sub_games_test PRIVATE viab_reduced_model viab_viability GTest::gtest_main
+                                             viab_warnings)
+target_compile_definitions(sub_games_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+gtest_discover_tests(sub_games_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)
+
 # Tests of the simulator building blocks (sim/wind, sim/actuators).
 foreach(name dryden_test actuator_test)
   add_executable(${name} ${name}.cc)

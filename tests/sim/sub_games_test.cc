@@ -1,0 +1,195 @@
+// The reduced aircraft's sub-games (sim/reduced/sub_games.h): the same physics as the 7-state
+// model on their components, their declared structure, their coupling's two modes.
+#include "sim/reduced/sub_games.h"
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "solver/problem.h"
+#include "solver/solver.h"
+#include "tests/sim/aircraft_test_kernel.h"
+
+namespace viab {
+namespace {
+
+// Table 1's box (h, V_K, gamma_K, chi_K, alpha_K, mu_K, delta_T), its commands
+// (alpha_K,c, beta_K,c, mu_K,c, delta_T,c) and the wind box.
+const std::vector<double> kXLo = {9955, 170, -5.2, -1.5, -3.9, -13, 70};
+const std::vector<double> kXHi = {10045, 230, 5.2, 1.5, 14.9, 13, 110};
+const std::vector<double> kULo = {-3, 0, -10, 80};
+const std::vector<double> kUHi = {11.5, 0, 10, 100};
+constexpr double kWind = 3;
+
+std::unique_ptr<ReducedSubGame> Game(const SubGameLayout& layout, bool cooperative) {
+  absl::StatusOr<std::unique_ptr<ReducedSubGame>> g =
+      ReducedSubGame::Create(layout, {{"cooperative", cooperative ? 1.0 : 0.0}});
+  EXPECT_TRUE(g.ok()) << g.status();
+  return g.ok() ? *std::move(g) : nullptr;
+}
+
+double Uniform(std::mt19937& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+// The sub-game's inputs for a 7-state (x, u, v): its states, its commands then (cooperative)
+// the coupling states, the wind then (adversarial) the coupling states.
+struct SubInputs {
+  std::vector<double> x, u, v;
+};
+SubInputs Project(const ReducedSubGame& g, const std::vector<double>& x,
+                  const std::vector<double>& u, const std::vector<double>& v) {
+  SubInputs s;
+  for (int i : g.layout().states) s.x.push_back(x[i]);
+  for (int j : g.layout().controls) s.u.push_back(u[j]);
+  s.v = v;
+  for (int j : g.layout().coupling) (g.cooperative() ? s.u : s.v).push_back(x[j]);
+  return s;
+}
+
+TEST(SubGamesTest, RatesEqualTheSevenStateModelsOnTheirComponents) {
+  absl::StatusOr<std::unique_ptr<ReducedAircraft>> full = ReducedAircraft::Create({});
+  ASSERT_TRUE(full.ok()) << full.status();
+  std::mt19937 rng(25);
+  for (const SubGameLayout& layout : ReducedSubGameLayouts()) {
+    for (bool cooperative : {false, true}) {
+      auto g = Game(layout, cooperative);
+      ASSERT_NE(g, nullptr);
+      ASSERT_EQ(g->states().size(), layout.states.size());
+      ASSERT_EQ(g->controls().size(),
+                layout.controls.size() + (cooperative ? layout.coupling.size() : 0));
+      ASSERT_EQ(g->disturbances().size(), 3 + (cooperative ? 0 : layout.coupling.size()));
+      for (int sample = 0; sample < 200; ++sample) {
+        std::vector<double> x(7), u(4), v(3), f(7);
+        for (int i = 0; i < 7; ++i) x[i] = Uniform(rng, kXLo[i], kXHi[i]);
+        for (int j = 0; j < 4; ++j) u[j] = Uniform(rng, kULo[j], kUHi[j]);
+        for (double& w : v) w = Uniform(rng, -kWind, kWind);
+        (*full)->Evaluate(x, u, v, absl::MakeSpan(f));
+        const SubInputs s = Project(*g, x, u, v);
+        std::vector<double> fs(s.x.size());
+        g->Evaluate(s.x, s.u, s.v, absl::MakeSpan(fs));
+        for (size_t r = 0; r < layout.states.size(); ++r) {
+          // Exactly: the sub-game evaluates the 7-state model (chi_K, which it sets to 0, and
+          // the commands of other games enter none of its rates).
+          EXPECT_EQ(fs[r], f[layout.states[r]])
+              << layout.name << (cooperative ? " cooperative" : " adversarial") << ", rate of "
+              << g->states()[r].name << ", sample " << sample;
+        }
+      }
+    }
+  }
+}
+
+// The per-rate state dependence the sub-games' structures are built from: a rate declared
+// independent of a state does not change with it anywhere sampled.
+TEST(SubGamesTest, RateDependenceOnStatesHolds) {
+  absl::StatusOr<std::unique_ptr<ReducedAircraft>> full = ReducedAircraft::Create({});
+  ASSERT_TRUE(full.ok()) << full.status();
+  std::mt19937 rng(7);
+  int declared = 0;
+  for (int sample = 0; sample < 300; ++sample) {
+    std::vector<double> x(7), u(4), v(3), f(7), g(7);
+    for (int i = 0; i < 7; ++i) x[i] = Uniform(rng, kXLo[i], kXHi[i]);
+    for (int j = 0; j < 4; ++j) u[j] = Uniform(rng, kULo[j], kUHi[j]);
+    for (double& w : v) w = Uniform(rng, -kWind, kWind);
+    (*full)->Evaluate(x, u, v, absl::MakeSpan(f));
+    for (int j = 0; j < 7; ++j) {
+      std::vector<double> y = x;
+      y[j] = Uniform(rng, kXLo[j], kXHi[j]);
+      (*full)->Evaluate(y, u, v, absl::MakeSpan(g));
+      for (int i = 0; i < 7; ++i) {
+        if (ReducedAircraft::RateDependsOnState(i, j)) {
+          declared += f[i] != g[i];
+          continue;
+        }
+        EXPECT_EQ(f[i], g[i]) << "rate " << i << " changes with state " << j;
+      }
+    }
+  }
+  EXPECT_GT(declared, 0);
+}
+
+TEST(SubGamesTest, DeclaredStructureHolds) {
+  for (const SubGameLayout& layout : ReducedSubGameLayouts()) {
+    for (bool cooperative : {false, true}) {
+      auto g = Game(layout, cooperative);
+      ASSERT_NE(g, nullptr);
+      std::vector<double> xl, xh, ul, uh, vl(3, -kWind), vh(3, kWind);
+      for (int i : layout.states) xl.push_back(kXLo[i]), xh.push_back(kXHi[i]);
+      for (int j : layout.controls) ul.push_back(kULo[j]), uh.push_back(kUHi[j]);
+      for (int j : layout.coupling) {
+        (cooperative ? ul : vl).push_back(kXLo[j]);
+        (cooperative ? uh : vh).push_back(kXHi[j]);
+      }
+      const absl::Status s = CheckStructure(*g, xl, xh, ul, uh, vl, vh, 300);
+      EXPECT_TRUE(s.ok()) << layout.name << (cooperative ? " cooperative: " : " adversarial: ")
+                          << s;
+      // The commands hold their own lags as in the 7-state model.
+      for (size_t c = 0; c < layout.controls.size(); ++c) {
+        const int held = g->held_state(static_cast<int>(c));
+        ASSERT_GE(held, 0) << layout.name << " control " << c;
+        EXPECT_EQ(layout.states[held], g->full().held_state(layout.controls[c]));
+      }
+      EXPECT_EQ(g->held_state(static_cast<int>(layout.controls.size())), -1);
+      EXPECT_EQ(g->affine_in_controls(), !cooperative);
+    }
+  }
+}
+
+TEST(SubGamesTest, ParametersAreChecked) {
+  const SubGameLayout& lon = ReducedSubGameLayouts()[0];
+  absl::StatusOr<std::unique_ptr<ReducedSubGame>> bad =
+      ReducedSubGame::Create(lon, {{"cooperative", 0.5}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(std::string(bad.status().message()).find("parameters.cooperative"), std::string::npos)
+      << bad.status();
+  bad = ReducedSubGame::Create(lon, {{"coperative", 1}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(std::string(bad.status().message()).find("coperative"), std::string::npos);
+  EXPECT_TRUE(ReducedSubGame::Create(lon, {{"gain_scale", 2}}).ok());
+  // A layout that leaves out a state some owned rate depends on is refused.
+  SubGameLayout broken = lon;
+  broken.coupling.clear();  // gamma_K' depends on mu_K
+  bad = ReducedSubGame::Create(broken, {});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(std::string(bad.status().message()).find("mu_K"), std::string::npos) << bad.status();
+}
+
+// A small lateral game solved both ways: the adversarial INNER carries the inner claim, the
+// cooperative OUTER none (f is not affine in the coupling it hands the pilot).
+TEST(SubGamesTest, BracketsCarryTheirClaims) {
+  for (const char* algorithm : {"INNER", "OUTER"}) {
+    const bool outer = std::string(algorithm) == "OUTER";
+    const std::string coupling = R"([{"name": "h", "lower": 9955, "upper": 10045, "count": 2},
+      {"name": "V_K", "lower": 170, "upper": 230, "count": 2},
+      {"name": "gamma_K", "lower": -5.2, "upper": 5.2, "count": 2},
+      {"name": "alpha_K", "lower": -3.9, "upper": 14.9, "count": 2},
+      {"name": "delta_T", "lower": 70, "upper": 110, "count": 2}])";
+    const std::string wind = R"({"name": "u_W", "lower": -3, "upper": 3, "count": 2},
+      {"name": "v_W", "lower": -3, "upper": 3, "count": 2},
+      {"name": "w_W", "lower": -3, "upper": 3, "count": 2})";
+    const std::string mu_c = R"({"name": "mu_K_c", "lower": -10, "upper": 10, "count": 2})";
+    const std::string json =
+        std::string(R"({"model": "reduced_lateral", "parameters": {"cooperative": )") +
+        (outer ? "1" : "0") + R"(}, "axes": [
+        {"name": "chi_K", "lower": -1.5, "upper": 1.5, "nodes": 12},
+        {"name": "mu_K", "lower": -13, "upper": 13, "nodes": 12}],
+      "controls": [)" +
+        mu_c + (outer ? "," + coupling.substr(1, coupling.size() - 2) : "") +
+        R"(], "disturbances": [)" + wind +
+        (outer ? "" : "," + coupling.substr(1, coupling.size() - 2)) +
+        R"(], "solver": {"algorithm": ")" + algorithm + R"(", "threads": 1}})";
+    absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(json);
+    ASSERT_TRUE(spec.ok()) << spec.status() << json;
+    absl::StatusOr<Problem> problem = BuildProblem(*spec, sim::Registry());
+    ASSERT_TRUE(problem.ok()) << problem.status();
+    absl::StatusOr<Kernel> kernel = Solve(*problem);
+    ASSERT_TRUE(kernel.ok()) << kernel.status();
+    EXPECT_EQ(kernel->stats.soundness, outer ? Soundness::kNone : Soundness::kInner) << algorithm;
+  }
+}
+
+}  // namespace
+}  // namespace viab
