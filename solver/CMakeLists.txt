@@ -18,6 +18,8 @@ add_library(viab_solver
   kinds.cc
   kernel.cc
   feedback.cc
+  rollout.cc
+  verify.cc
   kernel_io.cc
   slice.cc
   models/examples.cc

@@ -5,10 +5,12 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <mutex>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "base/status_macros.h"
 #include "solver/cpu_dispatch.h"
 
 namespace viab {
@@ -108,7 +110,29 @@ class DiscriminatingScheme : public Scheme {
 
  private:
   void PlanColumns();
-  void Tabulate();
+  // The (u, v) pairs that fill each full column once (every (u, v) pair fills one column
+  // per axis), and where each axis' full columns lie.
+  void PlanCover();
+  int64_t FullColumn(int i, int64_t a, int64_t b) const;
+  struct RowScratch {
+    explicit RowScratch(const DiscriminatingScheme& s);
+    std::vector<double> x, u, v, f, full;
+  };
+  // What the whole table says of the motion (INNER's windows and emptiness test).
+  struct RowFigures {
+    explicit RowFigures(int n);
+    void Merge(const RowFigures& o);
+    std::vector<double> spread;
+    std::vector<int> up, down;
+    int reach0 = 0;
+  };
+  // The table's row of node index k (only the axes f depends on count), f evaluated with
+  // `model` (p_.model's dynamics, hold candidates resolved); columns_ cells into out.
+  void TabulateRow(const Dynamics& model, const std::vector<int>& k, RowScratch& s, int8_t* out,
+                   RowFigures& figures) const;
+  // keep_table false: only the figures (the certified strategy's windows), no table.
+  void Tabulate(bool keep_table = true);
+  void ComputeWindows();
   void InitialValues();
   // The window filter along every axis: min (outer) or max (inner) over +-window_[a] nodes.
   void Filter();
@@ -148,6 +172,23 @@ class DiscriminatingScheme : public Scheme {
   int most_reach0_ = 0;  // the largest displacement along axis 0, cells (rounded up)
   // INNER: why the kernel must be empty, found before any sweep (or empty).
   std::string empty_reason_;
+  std::vector<std::pair<int64_t, int64_t>> cover_;
+  std::vector<int64_t> full_first_, full_count_;
+  int64_t full_columns_ = 0;
+  std::vector<std::vector<int>> iu_, iv_;  // ComponentIndices of the candidate sets
+  std::vector<double> scale_;              // delta / h_i
+
+ public:
+  // The certified strategy's side (CertifiedStrategy): the windows without the table, and
+  // one node's choice.
+  void InitWindowsOnly() {
+    PlanColumns();
+    Tabulate(/*keep_table=*/false);
+    ComputeWindows();
+  }
+  const std::vector<int>& windows() const { return window_; }
+  CertifiedChoice Certify(const Dynamics& model, absl::Span<const float> values,
+                          const std::vector<int>& k) const;
 };
 
 void DiscriminatingScheme::PlanColumns() {
@@ -232,52 +273,118 @@ void DiscriminatingScheme::PlanColumns() {
   }
 }
 
-void DiscriminatingScheme::Tabulate() {
+void DiscriminatingScheme::PlanCover() {
   const int n = grid_.dims();
   const int64_t nu = p_.controls.size(), nv = p_.disturbances.size();
   // Every (u, v) pair fills one column per axis; evaluate only pairs that fill a column no
   // earlier pair did (16 evaluations per node for the aircraft's 45 full columns).
-  std::vector<int64_t> full_first(n), full_count(n);
-  int64_t full_columns = 0;
+  full_first_.assign(n, 0);
+  full_count_.assign(n, 0);
+  full_columns_ = 0;
   for (int i = 0; i < n; ++i) {
-    full_first[i] = full_columns;
-    full_count[i] = terms_[i].control_combos * terms_[i].disturbance_combos;
-    full_columns += full_count[i];
+    full_first_[i] = full_columns_;
+    full_count_[i] = terms_[i].control_combos * terms_[i].disturbance_combos;
+    full_columns_ += full_count_[i];
   }
-  const auto iu = ComponentIndices(p_.controls);
-  const auto iv = ComponentIndices(p_.disturbances);
-  auto full_column = [&](int i, int64_t a, int64_t b) {
-    const AxisTerm& t = terms_[i];
-    return full_first[i] + OwnCombination(t.controls, p_.controls, iu[a]) * t.disturbance_combos +
-           OwnCombination(t.disturbances, p_.disturbances, iv[b]);
-  };
-  std::vector<std::pair<int64_t, int64_t>> cover;
-  {
-    std::vector<bool> filled(full_columns, false);
-    for (int64_t a = 0; a < nu; ++a) {
-      for (int64_t b = 0; b < nv; ++b) {
-        bool useful = false;
-        for (int i = 0; i < n; ++i) useful = useful || !filled[full_column(i, a, b)];
-        if (!useful) continue;
-        for (int i = 0; i < n; ++i) filled[full_column(i, a, b)] = true;
-        cover.push_back({a, b});
-      }
+  iu_ = ComponentIndices(p_.controls);
+  iv_ = ComponentIndices(p_.disturbances);
+  cover_.clear();
+  std::vector<bool> filled(full_columns_, false);
+  for (int64_t a = 0; a < nu; ++a) {
+    for (int64_t b = 0; b < nv; ++b) {
+      bool useful = false;
+      for (int i = 0; i < n; ++i) useful = useful || !filled[FullColumn(i, a, b)];
+      if (!useful) continue;
+      for (int i = 0; i < n; ++i) filled[FullColumn(i, a, b)] = true;
+      cover_.push_back({a, b});
     }
   }
-  table_.assign(rows_ * columns_, 0);
-  std::vector<double> scale(n);
-  for (int i = 0; i < n; ++i) scale[i] = geo_.delta / grid_.spacing(i);
-  std::vector<double> spread(n, 0.0);
-  most_up_.assign(n, -kMaxCells);
-  most_down_.assign(n, -kMaxCells);
-  int reach0 = 0;
-#pragma omp parallel num_threads(threads_) reduction(max : reach0)
+  scale_.assign(n, 0.0);
+  for (int i = 0; i < n; ++i) scale_[i] = geo_.delta / grid_.spacing(i);
+}
+
+int64_t DiscriminatingScheme::FullColumn(int i, int64_t a, int64_t b) const {
+  const AxisTerm& t = terms_[i];
+  return full_first_[i] + OwnCombination(t.controls, p_.controls, iu_[a]) * t.disturbance_combos +
+         OwnCombination(t.disturbances, p_.disturbances, iv_[b]);
+}
+
+DiscriminatingScheme::RowScratch::RowScratch(const DiscriminatingScheme& s)
+    : x(s.grid_.dims()),
+      u(s.p_.controls.components()),
+      v(s.p_.disturbances.components()),
+      f(s.grid_.dims()),
+      full(s.full_columns_) {}
+
+DiscriminatingScheme::RowFigures::RowFigures(int n)
+    : spread(n, 0.0), up(n, -kMaxCells), down(n, -kMaxCells) {}
+
+void DiscriminatingScheme::RowFigures::Merge(const RowFigures& o) {
+  for (size_t i = 0; i < spread.size(); ++i) {
+    spread[i] = std::max(spread[i], o.spread[i]);
+    up[i] = std::max(up[i], o.up[i]);
+    down[i] = std::max(down[i], o.down[i]);
+  }
+  reach0 = std::max(reach0, o.reach0);
+}
+
+void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<int>& k,
+                                       RowScratch& s, int8_t* out, RowFigures& figures) const {
+  const int n = grid_.dims();
+  for (int j = 0; j < n; ++j) s.x[j] = grid_.coordinate(j, k[j]);
+  for (auto [a, b] : cover_) {
+    p_.controls.Combination(a, absl::MakeSpan(s.u));
+    p_.disturbances.Combination(b, absl::MakeSpan(s.v));
+    model.Evaluate(s.x, s.u, s.v, absl::MakeSpan(s.f));
+    for (int i = 0; i < n; ++i) s.full[FullColumn(i, a, b)] = s.f[i] * scale_[i];
+  }
+  for (int64_t c = 0; c < full_count_[0]; ++c) {
+    figures.reach0 =
+        std::max(figures.reach0, static_cast<int>(std::ceil(std::abs(s.full[full_first_[0] + c]))));
+  }
+  auto cells = [](double d) {
+    return static_cast<int8_t>(
+        std::clamp<double>(std::nearbyint(d), -kMaxDisplacementCells, kMaxDisplacementCells));
+  };
+  for (int i = 0; i < n; ++i) {
+    const AxisTerm& t = terms_[i];
+    if (outer_) {
+      for (int64_t c = 0; c < full_count_[i]; ++c) {
+        out[t.first_column + c] = cells(s.full[full_first_[i] + c]);
+      }
+      continue;
+    }
+    // INNER: per control combination, the centre of the displacements over the winds;
+    // the spread goes into the filter window.
+    for (int64_t cu = 0; cu < t.control_combos; ++cu) {
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int64_t cv = 0; cv < t.disturbance_combos; ++cv) {
+        const double d = s.full[full_first_[i] + cu * t.disturbance_combos + cv];
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+      const int8_t centre = cells(0.5 * (lo + hi));
+      out[t.first_column + cu] = centre;
+      // The reached interval is [lo, hi] around the node; measured from the rounded
+      // centre its half-width is at most max(hi - c, c - lo).
+      figures.spread[i] = std::max(figures.spread[i], std::max(hi - centre, centre - lo));
+      figures.up[i] = std::max(figures.up[i], static_cast<int>(centre));
+      figures.down[i] = std::max(figures.down[i], -static_cast<int>(centre));
+    }
+  }
+}
+
+void DiscriminatingScheme::Tabulate(bool keep_table) {
+  const int n = grid_.dims();
+  PlanCover();
+  table_.assign(keep_table ? rows_ * columns_ : 0, 0);
+  RowFigures total(n);
+#pragma omp parallel num_threads(threads_)
   {
-    std::vector<double> local_spread(n, 0.0);
-    std::vector<int> local_up(n, -kMaxCells), local_down(n, -kMaxCells);
-    std::vector<double> x(n), u(p_.controls.components()), v(p_.disturbances.components()), f(n);
-    std::vector<double> full(full_columns);
+    RowFigures local(n);
+    RowScratch scratch(*this);
     std::vector<int> k(n, 0);
+    std::vector<int8_t> scratch_row(keep_table ? 0 : columns_);
 #pragma omp for schedule(dynamic, 64)
     for (int64_t row = 0; row < rows_; ++row) {
       int64_t rest = row;
@@ -286,57 +393,16 @@ void DiscriminatingScheme::Tabulate() {
         k[j] = static_cast<int>(rest % grid_.nodes(j));
         rest /= grid_.nodes(j);
       }
-      for (int j = 0; j < n; ++j) x[j] = grid_.coordinate(j, k[j]);
-      for (auto [a, b] : cover) {
-        p_.controls.Combination(a, absl::MakeSpan(u));
-        p_.disturbances.Combination(b, absl::MakeSpan(v));
-        p_.model->Evaluate(x, u, v, absl::MakeSpan(f));
-        for (int i = 0; i < n; ++i) full[full_column(i, a, b)] = f[i] * scale[i];
-      }
-      int8_t* out = &table_[row * columns_];
-      for (int64_t c = 0; c < full_count[0]; ++c) {
-        reach0 = std::max(reach0, static_cast<int>(std::ceil(std::abs(full[full_first[0] + c]))));
-      }
-      auto cells = [](double d) {
-        return static_cast<int8_t>(
-            std::clamp<double>(std::nearbyint(d), -kMaxDisplacementCells, kMaxDisplacementCells));
-      };
-      for (int i = 0; i < n; ++i) {
-        const AxisTerm& t = terms_[i];
-        if (outer_) {
-          for (int64_t c = 0; c < full_count[i]; ++c) {
-            out[t.first_column + c] = cells(full[full_first[i] + c]);
-          }
-          continue;
-        }
-        // INNER: per control combination, the centre of the displacements over the winds;
-        // the spread goes into the filter window.
-        for (int64_t cu = 0; cu < t.control_combos; ++cu) {
-          double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-          for (int64_t cv = 0; cv < t.disturbance_combos; ++cv) {
-            const double d = full[full_first[i] + cu * t.disturbance_combos + cv];
-            lo = std::min(lo, d);
-            hi = std::max(hi, d);
-          }
-          const int8_t centre = cells(0.5 * (lo + hi));
-          out[t.first_column + cu] = centre;
-          // The reached interval is [lo, hi] around the node; measured from the rounded
-          // centre its half-width is at most max(hi - c, c - lo).
-          local_spread[i] = std::max(local_spread[i], std::max(hi - centre, centre - lo));
-          local_up[i] = std::max(local_up[i], static_cast<int>(centre));
-          local_down[i] = std::max(local_down[i], -static_cast<int>(centre));
-        }
-      }
+      TabulateRow(*p_.model, k, scratch, keep_table ? &table_[row * columns_] : scratch_row.data(),
+                  local);
     }
 #pragma omp critical
-    for (int i = 0; i < n; ++i) {
-      spread[i] = std::max(spread[i], local_spread[i]);
-      most_up_[i] = std::max(most_up_[i], local_up[i]);
-      most_down_[i] = std::max(most_down_[i], local_down[i]);
-    }
+    total.Merge(local);
   }
-  spread_cells_ = spread;
-  most_reach0_ = reach0;
+  spread_cells_ = total.spread;
+  most_up_ = total.up;
+  most_down_ = total.down;
+  most_reach0_ = total.reach0;
 }
 
 int64_t DiscriminatingScheme::Land(int i, int k, int d) const {
@@ -402,17 +468,22 @@ void DiscriminatingScheme::InitialValues() {
   exit_ = std::max(0.0, p_.subdomain.Max(g_max)) + 1.0;
 }
 
-absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
+void DiscriminatingScheme::ComputeWindows() {
   const int n = grid_.dims();
   window_.assign(n, 0);
-  PlanColumns();
-  Tabulate();
   for (int i = 0; i < n; ++i) {
     window_[i] = outer_
                      ? static_cast<int>(std::floor(geo_.margin[i] / grid_.spacing(i) + 0.5 + 1e-9))
                      : static_cast<int>(std::floor(spread_cells_[i] +
                                                    geo_.margin[i] / grid_.spacing(i) + 0.5 + 1e-9));
   }
+}
+
+absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
+  const int n = grid_.dims();
+  PlanColumns();
+  Tabulate();
+  ComputeWindows();
   if (!p_.subdomain.whole()) {
     // A landing and its window must stay inside the ghost layers (GhostLayers): otherwise a
     // slab's result would differ from one process'.
@@ -613,6 +684,66 @@ SweepStats DiscriminatingScheme::Sweep() {
   return s;
 }
 
+CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<const float> values,
+                                              const std::vector<int>& k) const {
+  const int n = grid_.dims();
+  RowScratch scratch(*this);
+  RowFigures figures(n);
+  std::vector<int8_t> row(columns_);
+  TabulateRow(model, k, scratch, row.data(), figures);
+  CertifiedChoice best;
+  best.reached = std::numeric_limits<double>::infinity();
+  std::vector<int> lo(n), hi(n), t(n);
+  for (int64_t a = 0; a < pairs_u_; ++a) {
+    // Sweep's landing of u's rounded centre displacement, axis by axis (Land), then the
+    // window filter's box around it: the largest V over the cells R(x, u) meets. Beyond a
+    // NOT_VIABLE end the filter gives the exit value (the control is not certified); beyond
+    // an EXTRAPOLATE end V continues as at the end (inside the box already); PERIODIC wraps.
+    bool outside = false;
+    for (int i = 0; i < n && !outside; ++i) {
+      const int64_t at = Land(i, k[i], row[pair_columns_[a * pairs_v_][i]]);
+      if (at < 0) {
+        outside = true;
+        break;
+      }
+      const int c = static_cast<int>(at / grid_.stride(i));
+      lo[i] = c - window_[i];
+      hi[i] = c + window_[i];
+      if (grid_.axis(i).boundary == Boundary::kExtrapolate) {
+        lo[i] = std::max(lo[i], 0);
+        hi[i] = std::min(hi[i], grid_.nodes(i) - 1);
+      } else if (grid_.axis(i).boundary == Boundary::kNotViable &&
+                 (lo[i] < 0 || hi[i] > grid_.nodes(i) - 1)) {
+        outside = true;
+      }
+    }
+    if (outside) continue;
+    // The box's largest value, stopped once it cannot beat the best control so far.
+    double reached = -std::numeric_limits<double>::infinity();
+    t = lo;
+    while (true) {
+      int64_t flat = 0;
+      for (int i = 0; i < n; ++i) {
+        const int m = grid_.nodes(i);
+        flat += static_cast<int64_t>(((t[i] % m) + m) % m) * grid_.stride(i);
+      }
+      reached = std::max(reached, static_cast<double>(values[flat]));
+      if (reached >= best.reached) break;
+      int i = n - 1;
+      while (i >= 0 && ++t[i] > hi[i]) {
+        t[i] = lo[i];
+        --i;
+      }
+      if (i < 0) break;
+    }
+    if (reached < best.reached) {
+      best.reached = reached;
+      best.control = a;
+    }
+  }
+  return best;
+}
+
 std::string DiscriminatingScheme::Describe() const {
   auto fmt = [](const std::vector<double>& v) {
     return absl::StrJoin(v, ", ", [](std::string* out, double x) {
@@ -685,6 +816,138 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
   geo.erosion = geo.margin;
   return geo;
 }
+
+struct CertifiedStrategy::Impl {
+  Problem problem;  // the kernel's, its model dropped once the windows are known
+  std::unique_ptr<DiscriminatingScheme> scheme;
+  double delta = 0;
+};
+
+CertifiedStrategy::CertifiedStrategy() = default;
+CertifiedStrategy::~CertifiedStrategy() = default;
+
+absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> CertifiedStrategy::Make(
+    const Problem& problem, double delta) {
+  if (problem.settings.algorithm != AlgorithmKind::kInner) {
+    return absl::FailedPreconditionError(
+        "certified strategy: only an INNER kernel carries one (algorithm is not inner)");
+  }
+  if (!(delta > 0) || !std::isfinite(delta)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("certified strategy: delta must be > 0 s, got ", delta));
+  }
+  std::shared_ptr<CertifiedStrategy> s(new CertifiedStrategy());
+  s->impl_ = std::make_unique<Impl>();
+  Impl& m = *s->impl_;
+  m.problem = problem;
+  m.problem.subdomain = Subdomain();
+  m.delta = delta;
+  KernelGeometry geo = ComputeKernelGeometry(m.problem, delta);
+  m.scheme = std::make_unique<DiscriminatingScheme>(
+      m.problem, std::move(geo), ResolveThreads(problem.settings.threads, problem.grid.size()));
+  m.scheme->InitWindowsOnly();
+  // Queries evaluate the caller's model (At): no pointer to it outlives this call.
+  m.problem.model.reset();
+  return std::shared_ptr<const CertifiedStrategy>(std::move(s));
+}
+
+namespace {
+bool SameValues(const std::vector<std::vector<double>>& a,
+                const std::vector<std::vector<double>>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t j = 0; j < a.size(); ++j) {
+    if (a[j].size() != b[j].size()) return false;
+    for (size_t k = 0; k < a[j].size(); ++k) {
+      if (!(a[j][k] == b[j][k] || (IsHold(a[j][k]) && IsHold(b[j][k])))) return false;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+bool CertifiedStrategy::Fits(const Kernel& kernel) const {
+  const Grid& g = impl_->problem.grid;
+  if (g.dims() != kernel.grid.dims() || impl_->delta != kernel.stats.delta_min) return false;
+  for (int i = 0; i < g.dims(); ++i) {
+    const GridAxis &a = g.axis(i), &b = kernel.grid.axis(i);
+    if (a.lower != b.lower || a.upper != b.upper || a.nodes != b.nodes ||
+        a.boundary != b.boundary) {
+      return false;
+    }
+  }
+  return SameValues(impl_->problem.controls.all_values(), kernel.controls.all_values()) &&
+         SameValues(impl_->problem.disturbances.all_values(), kernel.disturbances.all_values());
+}
+
+absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> CertifiedStrategy::Of(
+    const Kernel& kernel, const Dynamics& model) {
+  if (kernel.stats.algorithm != AlgorithmKind::kInner) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("policy.rule CERTIFIED: kernel '", kernel.name.substr(0, 200), "' is ",
+                     AlgorithmName(kernel.stats.algorithm),
+                     "; only an INNER kernel carries a certified strategy"));
+  }
+  std::lock_guard<std::mutex> lock(kernel.cache->mu);
+  if (kernel.cache->certified != nullptr && kernel.cache->certified->Fits(kernel)) {
+    return kernel.cache->certified;
+  }
+  Problem p;
+  p.name = kernel.name;
+  p.model_name = kernel.model;
+  p.parameters = kernel.parameters;
+  // Not owned: Make drops it before returning.
+  std::shared_ptr<const Dynamics> borrowed(std::shared_ptr<const Dynamics>(), &model);
+  p.model = kernel.controls.has_hold()
+                ? std::make_shared<HoldingDynamics>(borrowed, kernel.controls)
+                : borrowed;
+  p.grid = kernel.grid;
+  p.controls = kernel.controls;
+  p.disturbances = kernel.disturbances;
+  p.settings.algorithm = AlgorithmKind::kInner;
+  p.settings.time_step = TimeStepKind::kFixed;
+  p.settings.fixed_delta = kernel.stats.delta_min;
+  ASSIGN_OR_RETURN(std::shared_ptr<const CertifiedStrategy> s, Make(p, kernel.stats.delta_min));
+  kernel.cache->certified = s;
+  return s;
+}
+
+CertifiedStrategy::Choice CertifiedStrategy::At(const Dynamics& model,
+                                                absl::Span<const float> values,
+                                                absl::Span<const double> x) const {
+  const Grid& g = impl_->problem.grid;
+  const CandidateSet& controls = impl_->problem.controls;
+  const int n = g.dims();
+  Choice c;
+  c.node.resize(n);
+  std::vector<double> at(n);
+  for (int i = 0; i < n; ++i) {
+    const int m = g.nodes(i);
+    int64_t k = std::llround((x[i] - g.axis(i).lower) / g.spacing(i));
+    if (g.axis(i).boundary == Boundary::kPeriodic) {
+      k = ((k % m) + m) % m;
+    } else {
+      k = std::clamp<int64_t>(k, 0, m - 1);  // beyond the box: the nearest boundary node
+    }
+    c.node[i] = static_cast<int>(k);
+    c.flat += k * g.stride(i);
+    at[i] = g.coordinate(i, c.node[i]);
+  }
+  std::shared_ptr<const Dynamics> borrowed(std::shared_ptr<const Dynamics>(), &model);
+  if (controls.has_hold()) {
+    const HoldingDynamics holding(borrowed, controls);
+    c.choice = impl_->scheme->Certify(holding, values, c.node);
+  } else {
+    c.choice = impl_->scheme->Certify(model, values, c.node);
+  }
+  if (c.choice.control < 0) c.choice.control = 0;  // every control leaves: none is certified
+  c.u.resize(controls.components());
+  controls.Combination(c.choice.control, absl::MakeSpan(c.u));
+  ResolveHold(model, controls, at, absl::MakeSpan(c.u));
+  return c;
+}
+
+double CertifiedStrategy::delta() const { return impl_->delta; }
+const std::vector<int>& CertifiedStrategy::windows() const { return impl_->scheme->windows(); }
 
 int GhostLayers(const Problem& problem) {
   if (problem.settings.algorithm == AlgorithmKind::kUpwind) return 1;

@@ -24,6 +24,7 @@
 
 #include "absl/status/statusor.h"
 #include "solver/bounds.h"
+#include "solver/kernel.h"
 #include "solver/problem.h"
 #include "solver/scheme.h"
 
@@ -59,6 +60,54 @@ int GhostLayers(const Problem& problem);
 
 absl::StatusOr<std::unique_ptr<Scheme>> MakeDiscriminatingScheme(const Problem& problem,
                                                                  const std::vector<float>* initial);
+
+// One node's choice under INNER's operator: the control (index into the candidates) that
+// minimises the largest V over the cells its reached box R(x, u) meets, and that largest V
+// (infinity when every control's box leaves the grid through a NOT_VIABLE end).
+struct CertifiedChoice {
+  int64_t control = -1;
+  double reached = 0;
+};
+
+// INNER's certified strategy (issue 25, D6): at a state x, the grid node whose cell holds x,
+// and that node's u* of INNER's operator, held for the kernel's delta. It is the control
+// INNER's proof uses: the same geometry (ComputeKernelGeometry at the kernel's delta), the
+// same tabulated centre displacements (evaluated here for the one node, not stored) and the
+// same windows. At INNER's fixed point V(node) >= the chosen control's reached V, so from a
+// node with V <= 0 every cell u* reaches within delta is viable: flown from the node (any
+// wind) for delta, the state stays in the kernel's cells and in the box.
+class CertifiedStrategy {
+ public:
+  // The kernel's problem (INNER; its grid, candidates, model); delta: the kernel's.
+  // Tabulates f once over the grid for the windows (INNER's spread of the winds), no table.
+  static absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> Make(const Problem& problem,
+                                                                       double delta);
+  // The strategy for a kernel's own grid, candidates and delta (FAILED_PRECONDITION unless
+  // INNER), built on first use and kept in kernel.cache (the windows are per kernel).
+  static absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> Of(const Kernel& kernel,
+                                                                     const Dynamics& model);
+  ~CertifiedStrategy();
+
+  struct Choice {
+    std::vector<int> node;  // per axis: the node whose cell holds x (nearest, clamped)
+    int64_t flat = 0;
+    CertifiedChoice choice;
+    std::vector<double> u;  // u*, hold candidates resolved at the node
+  };
+  // `model`: the kernel's dynamics (the same as Make's), `values`: the kernel's V.
+  Choice At(const Dynamics& model, absl::Span<const float> values,
+            absl::Span<const double> x) const;
+
+  double delta() const;
+  const std::vector<int>& windows() const;
+  // Whether this strategy was built for `kernel`'s grid, candidates and delta.
+  bool Fits(const Kernel& kernel) const;
+
+ private:
+  CertifiedStrategy();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace viab
 

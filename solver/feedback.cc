@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "solver/discriminating_scheme.h"
 #include "solver/name_table.h"
 
 namespace viab {
@@ -166,10 +167,10 @@ std::vector<double> ClampedNominal(const FeedbackPolicy& policy, const Candidate
 }  // namespace
 
 namespace {
-constexpr NameTable<FeedbackRule, 3> kFeedbackRules{
-    {{FeedbackRule::kPlain, "plain"},
-     {FeedbackRule::kLookahead, "lookahead"},
-     {FeedbackRule::kSafetyFilter, "safety-filter"}}};
+constexpr NameTable<FeedbackRule, 4> kFeedbackRules{{{FeedbackRule::kPlain, "plain"},
+                                                     {FeedbackRule::kLookahead, "lookahead"},
+                                                     {FeedbackRule::kSafetyFilter, "safety-filter"},
+                                                     {FeedbackRule::kCertified, "certified"}}};
 }  // namespace
 
 absl::StatusOr<FeedbackRule> ParseFeedbackRule(absl::string_view text) {
@@ -190,6 +191,9 @@ absl::StatusOr<FeedbackPolicy> FeedbackPolicyFromProto(const v1::FeedbackPolicy&
       break;
     case v1::SAFETY_FILTER:
       out.rule = FeedbackRule::kSafetyFilter;
+      break;
+    case v1::CERTIFIED:
+      out.rule = FeedbackRule::kCertified;
       break;
     default:
       return absl::InvalidArgumentError(
@@ -220,6 +224,9 @@ v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& in) {
     case FeedbackRule::kSafetyFilter:
       out.set_rule(v1::SAFETY_FILTER);
       break;
+    case FeedbackRule::kCertified:
+      out.set_rule(v1::CERTIFIED);
+      break;
   }
   out.set_lookahead_s(in.lookahead);
   out.set_screen_tolerance(in.screen_tolerance);
@@ -236,6 +243,23 @@ v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& in) {
 
 absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& p, const Dynamics& model) {
   auto finite_nonnegative = [](double x) { return std::isfinite(x) && x >= 0; };
+  if (p.rule == FeedbackRule::kCertified) {
+    // INNER's strategy has no parameter: a field set for it is a caller's mistake.
+    const char* set = p.lookahead != 0               ? "lookahead_s"
+                      : p.screen_tolerance != 0      ? "screen_tolerance"
+                      : p.tie_tolerance != 0         ? "tie_tolerance"
+                      : !p.nominal.empty()           ? "nominal"
+                      : !p.extra_disturbance.empty() ? "extra_disturbance"
+                      : p.least_energy_change        ? "least_energy_change"
+                      : p.lookahead_extra_only       ? "lookahead_extra_only"
+                      : p.overriding                 ? "overriding"
+                                                     : nullptr;
+    if (set != nullptr) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("policy.", set, ": rule certified takes no other field"));
+    }
+    return absl::OkStatus();
+  }
   if (p.rule != FeedbackRule::kPlain && !(finite_nonnegative(p.lookahead) && p.lookahead > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("policy.lookahead: must be > 0 s for rule ",
                                                    FeedbackRuleName(p.rule), ", got ",
@@ -326,6 +350,11 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
   }
   RETURN_IF_ERROR(ValidateFeedbackPolicy(p, model));
 
+  if (p.rule == FeedbackRule::kCertified && controls != nullptr && controls != &kernel.controls) {
+    return absl::InvalidArgumentError(
+        "controls: rule certified uses the kernel's own candidates (leave controls empty)");
+  }
+
   Decision d(kernel, model, x, tau, P, Q, p);
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
   const std::vector<double> table = d.Table(p.rule != FeedbackRule::kPlain);
@@ -336,6 +365,14 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
   std::vector<double> chosen;
   std::optional<Decision::Ahead> chosen_ahead;  // for eq. (13)'s ties
 
+  if (p.rule == FeedbackRule::kCertified) {
+    ASSIGN_OR_RETURN(std::shared_ptr<const CertifiedStrategy> certified,
+                     CertifiedStrategy::Of(kernel, model));
+    CertifiedStrategy::Choice c = certified->At(model, kernel.values, x);
+    chosen = std::move(c.u);
+    r.minmax = c.choice.reached;
+    r.tied_controls = 1;
+  }
   // The safety filter flies the nominal while its look-ahead keeps clear of the edge.
   if (p.rule == FeedbackRule::kSafetyFilter) {
     const std::vector<double> nominal = ClampedNominal(p, P);

@@ -26,6 +26,11 @@
 //    otherwise kLookahead's command overrides it until the nominal's look-ahead is back below
 //    -filter_release. The hysteresis needs the previous decision's `overriding`, which the
 //    caller passes back in (the service is stateless between calls).
+//  - kCertified: INNER's certified strategy (issue 25, D6; CertifiedStrategy in
+//    solver/discriminating_scheme.h): the node whose cell holds x and that node's u* of
+//    INNER's operator, to be held for the kernel's delta (a rollout does; CertifiedDelta).
+//    minmax is the largest V over the cells u* reaches (<= 0: certified); eq. (13) as kPlain.
+//    INNER kernels only, with their own candidates; no other field applies.
 //
 // extra_disturbance (optional, e.g. a wind estimate) joins eq. (12)'s disturbance candidates,
 // so the command also guards against the disturbance met now; eq. (13) keeps the kernel's own
@@ -47,9 +52,9 @@
 
 namespace viab {
 
-enum class FeedbackRule { kPlain, kLookahead, kSafetyFilter };
+enum class FeedbackRule { kPlain, kLookahead, kSafetyFilter, kCertified };
 absl::StatusOr<FeedbackRule> ParseFeedbackRule(
-    absl::string_view text);  // plain|lookahead|safety-filter
+    absl::string_view text);  // plain|lookahead|safety-filter|certified
 std::string FeedbackRuleName(FeedbackRule rule);
 
 struct FeedbackPolicy {

@@ -6,6 +6,8 @@
 #define VIAB_SOLVER_KERNEL_H_
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,37 @@
 #include "solver/sets.h"
 
 namespace viab {
+
+// What `viabsolve verify` measured in closed loop (solver/verify.h), kept in the file's /stats.
+struct VerifyCase {
+  std::string policy;  // "plain" (eq. 12) | "certified" (INNER's strategy)
+  std::string wind;    // "adversary" | "random" | "vertex <k>" (a held candidate combination)
+  int64_t viable_starts = 0;
+  int64_t leaks = 0;        // viable starts that left the box within the horizon
+  double leak_upper95 = 0;  // one-sided 95 % Clopper-Pearson upper bound of leaks / starts
+  int64_t nonviable_starts = 0;
+  int64_t driven_out = 0;   // non-viable starts that left the box (tightness: the adversary's)
+  double first_leak_s = 0;  // the earliest leak's time (0: none)
+};
+struct VerifyLeak {
+  int32_t verify_case = 0;  // index into cases
+  std::vector<double> start;
+  double time = 0;   // s
+  std::string face;  // "<axis> lower|upper"
+};
+struct Verification {
+  bool present = false;
+  int64_t samples = 0;  // starts per class (viable, non-viable), drawn with replacement
+  double horizon = 0;   // s
+  uint64_t seed = 0;
+  double tau = 0;       // s, plain eq. (12)'s decision interval
+  double max_step = 0;  // s, RK4
+  double wall_seconds = 0;
+  int threads = 0;
+  std::string note;  // how the vertices were chosen, what was left out
+  std::vector<VerifyCase> cases;
+  std::vector<VerifyLeak> leaks;  // at most kMaxStoredLeaks per case
+};
 
 struct SolveStats {
   AlgorithmKind algorithm = AlgorithmKind::kUpwind;
@@ -41,6 +74,17 @@ struct SolveStats {
   StopReason stop_reason = StopReason::kNone;
   std::vector<double> residual_history;  // per sweep, per 0.01 s
   std::vector<int64_t> kernel_history;   // nodes with V <= 0 after each sweep
+  Verification verification;             // absent until verified
+};
+
+class CertifiedStrategy;  // solver/discriminating_scheme.h
+
+// What queries derive from a kernel's grid, candidates, model and delta on first use and
+// keep: INNER's certified strategy (its windows need one pass of f over the grid). Copies
+// of a Kernel share it; a user checks that it fits (CertifiedStrategy::Fits).
+struct KernelCache {
+  std::mutex mu;
+  std::shared_ptr<const CertifiedStrategy> certified;  // guarded by mu
 };
 
 struct Kernel {
@@ -54,6 +98,7 @@ struct Kernel {
   std::vector<float> values;  // grid order
   bool complete = false;      // false: a checkpoint
   SolveStats stats;
+  std::shared_ptr<KernelCache> cache = std::make_shared<KernelCache>();
 
   // L^h[V](x): multilinear interpolation; beyond a NOT_VIABLE end the value is at least
   // the box distance (positive), beyond an EXTRAPOLATE end it is continued constantly,

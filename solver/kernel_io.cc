@@ -202,6 +202,55 @@ bool WriteArray(hid_t loc, const char* name, hid_t mem_type, hid_t file_type,
                                                 values.data()) >= 0);
 }
 
+// /stats/verification (viabsolve verify): scalars as attributes, one row per case, one per
+// stored leak.
+bool WriteVerification(hid_t stats, const Verification& v) {
+  Handle g(H5Gcreate2(stats, "verification", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (!g.ok()) return false;
+  const hid_t h = g.get();
+  std::vector<std::string> policy, wind, face;
+  std::vector<int64_t> viable, leaks, nonviable, driven;
+  std::vector<double> upper, first, time, start;
+  std::vector<int32_t> which;
+  for (const VerifyCase& c : v.cases) {
+    policy.push_back(c.policy);
+    wind.push_back(c.wind);
+    viable.push_back(c.viable_starts);
+    leaks.push_back(c.leaks);
+    upper.push_back(c.leak_upper95);
+    nonviable.push_back(c.nonviable_starts);
+    driven.push_back(c.driven_out);
+    first.push_back(c.first_leak_s);
+  }
+  const hsize_t width = v.leaks.empty() ? 0 : v.leaks[0].start.size();
+  for (const VerifyLeak& l : v.leaks) {
+    which.push_back(l.verify_case);
+    time.push_back(l.time);
+    face.push_back(l.face);
+    start.insert(start.end(), l.start.begin(), l.start.end());
+  }
+  const hsize_t rows = v.cases.size(), count = v.leaks.size();
+  return WriteScalarAttr<int64_t>(h, "samples", H5T_NATIVE_INT64, v.samples) &&
+         WriteScalarAttr<double>(h, "horizon_s", H5T_NATIVE_DOUBLE, v.horizon) &&
+         WriteScalarAttr<uint64_t>(h, "seed", H5T_NATIVE_UINT64, v.seed) &&
+         WriteScalarAttr<double>(h, "tau_s", H5T_NATIVE_DOUBLE, v.tau) &&
+         WriteScalarAttr<double>(h, "max_step_s", H5T_NATIVE_DOUBLE, v.max_step) &&
+         WriteScalarAttr<double>(h, "wall_seconds", H5T_NATIVE_DOUBLE, v.wall_seconds) &&
+         WriteScalarAttr<int32_t>(h, "threads", H5T_NATIVE_INT32, v.threads) &&
+         WriteStringAttr(h, "note", v.note) && WriteStrings(h, "case_policy", policy) &&
+         WriteStrings(h, "case_wind", wind) &&
+         WriteArray(h, "viable_starts", H5T_NATIVE_INT64, H5T_STD_I64LE, viable, {rows}) &&
+         WriteArray(h, "leak_count", H5T_NATIVE_INT64, H5T_STD_I64LE, leaks, {rows}) &&
+         WriteArray(h, "leak_upper95", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, upper, {rows}) &&
+         WriteArray(h, "first_leak_s", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, first, {rows}) &&
+         WriteArray(h, "nonviable_starts", H5T_NATIVE_INT64, H5T_STD_I64LE, nonviable, {rows}) &&
+         WriteArray(h, "tightness_driven_out", H5T_NATIVE_INT64, H5T_STD_I64LE, driven, {rows}) &&
+         WriteArray(h, "leak_case", H5T_NATIVE_INT32, H5T_STD_I32LE, which, {count}) &&
+         WriteArray(h, "leak_time_s", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, time, {count}) &&
+         WriteArray(h, "leak_start", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, start, {count, width}) &&
+         WriteStrings(h, "leak_face", face);
+}
+
 bool WriteFile(const Kernel& k, const std::string& path) {
   Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return false;
@@ -319,7 +368,8 @@ bool WriteFile(const Kernel& k, const std::string& path) {
          WriteArray(st.get(), "residual_history", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
                     s.residual_history, {static_cast<hsize_t>(s.residual_history.size())}) &&
          WriteArray(st.get(), "kernel_history", H5T_NATIVE_INT64, H5T_STD_I64LE, s.kernel_history,
-                    {static_cast<hsize_t>(s.kernel_history.size())});
+                    {static_cast<hsize_t>(s.kernel_history.size())}) &&
+         (!s.verification.present || WriteVerification(st.get(), s.verification));
   }
   return ok && H5Fflush(f, H5F_SCOPE_GLOBAL) >= 0;
 }
@@ -552,6 +602,58 @@ absl::Status ReadModel(hid_t f, Kernel& k) {
   return absl::OkStatus();
 }
 
+absl::Status ReadVerification(hid_t stats, Verification& v) {
+  Handle g(H5Gopen2(stats, "verification", H5P_DEFAULT), H5Gclose);
+  if (!g.ok()) return absl::DataLossError("cannot open");
+  const hid_t h = g.get();
+  ASSIGN_OR_RETURN(v.samples, ReadScalarAttr<int64_t>(h, "samples", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(v.horizon, ReadScalarAttr<double>(h, "horizon_s", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(v.seed, ReadScalarAttr<uint64_t>(h, "seed", H5T_NATIVE_UINT64));
+  ASSIGN_OR_RETURN(v.tau, ReadScalarAttr<double>(h, "tau_s", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(v.max_step, ReadScalarAttr<double>(h, "max_step_s", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(v.wall_seconds, ReadScalarAttr<double>(h, "wall_seconds", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(v.threads, ReadScalarAttr<int32_t>(h, "threads", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(v.note, ReadStringAttr(h, "note"));
+  ASSIGN_OR_RETURN(auto policy, ReadStrings(h, "case_policy"));
+  ASSIGN_OR_RETURN(auto wind, ReadStrings(h, "case_wind"));
+  ASSIGN_OR_RETURN(auto viable, ReadArray<int64_t>(h, "viable_starts", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(auto leaks, ReadArray<int64_t>(h, "leak_count", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(auto upper, ReadArray<double>(h, "leak_upper95", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto first, ReadArray<double>(h, "first_leak_s", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto nonviable, ReadArray<int64_t>(h, "nonviable_starts", H5T_NATIVE_INT64));
+  ASSIGN_OR_RETURN(auto driven, ReadArray<int64_t>(h, "tightness_driven_out", H5T_NATIVE_INT64));
+  const size_t rows = policy.size();
+  for (size_t size : {wind.size(), viable.size(), leaks.size(), upper.size(), first.size(),
+                      nonviable.size(), driven.size()}) {
+    if (size != rows) return absl::DataLossError("the case columns differ in length");
+  }
+  v.cases.clear();
+  for (size_t i = 0; i < rows; ++i) {
+    v.cases.push_back(
+        {policy[i], wind[i], viable[i], leaks[i], upper[i], nonviable[i], driven[i], first[i]});
+  }
+  ASSIGN_OR_RETURN(auto which, ReadArray<int32_t>(h, "leak_case", H5T_NATIVE_INT32));
+  ASSIGN_OR_RETURN(auto time, ReadArray<double>(h, "leak_time_s", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto start, ReadArray<double>(h, "leak_start", H5T_NATIVE_DOUBLE));
+  ASSIGN_OR_RETURN(auto face, ReadStrings(h, "leak_face"));
+  if (which.size() != time.size() || (face.size() != which.size() && !which.empty()) ||
+      (!which.empty() && start.size() % which.size() != 0)) {
+    return absl::DataLossError("the leak columns differ in length");
+  }
+  v.leaks.clear();
+  const size_t width = which.empty() ? 0 : start.size() / which.size();
+  for (size_t i = 0; i < which.size(); ++i) {
+    if (which[i] < 0 || static_cast<size_t>(which[i]) >= rows) {
+      return absl::DataLossError("leak_case: out of range");
+    }
+    v.leaks.push_back(
+        {which[i], std::vector<double>(start.begin() + i * width, start.begin() + (i + 1) * width),
+         time[i], face[i]});
+  }
+  v.present = true;
+  return absl::OkStatus();
+}
+
 // The solver's statistics; older files lack some, which keep their defaults.
 absl::Status ReadStats(hid_t f, Kernel& k) {
   Handle st(H5Gopen2(f, "stats", H5P_DEFAULT), H5Gclose);
@@ -626,6 +728,10 @@ absl::Status ReadStats(hid_t f, Kernel& k) {
   ASSIGN_OR_RETURN(auto kh, ReadArray<int64_t>(st.get(), "kernel_history", H5T_NATIVE_INT64));
   s.residual_history = rh;
   s.kernel_history = kh;
+  if (H5Lexists(st.get(), "verification", H5P_DEFAULT) > 0) {
+    absl::Status v = ReadVerification(st.get(), s.verification);
+    if (!v.ok()) return absl::DataLossError(absl::StrCat("stats/verification/", v.message()));
+  }
   return absl::OkStatus();
 }
 

@@ -6,6 +6,7 @@
 //   viabsolve slice KERNEL.h5 --x AXIS --y AXIS [--at AXIS=VALUE ...] -o SLICE.png
 //   viabsolve value KERNEL.h5 --at AXIS=VALUE ...   (every axis)
 //   viabsolve history KERNEL.h5 -o HISTORY.png   (residual and kernel per sweep)
+//   viabsolve verify KERNEL.h5 [--samples N] [--horizon T] [--seed S] [--tau S] [--dry-run]
 //   viabsolve models
 //   mpirun -np N viabsolve SPEC.json -o KERNEL.h5   (built with MPI: solver/mpi)
 #include <algorithm>
@@ -31,6 +32,7 @@
 #include "solver/models/examples.h"
 #include "solver/slice.h"
 #include "solver/solver.h"
+#include "solver/verify.h"
 
 #ifdef VIAB_HAVE_MPI
 #include "solver/mpi/mpi_solve.h"
@@ -57,6 +59,31 @@ absl::Status AtError(const absl::Status& s) {
 }
 
 std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h5"; }
+
+// The closed-loop figures of `viabsolve verify`, when the file has them.
+void PrintVerification(const Kernel& k, std::FILE* out) {
+  const Verification& v = k.stats.verification;
+  if (!v.present) return;
+  std::fprintf(out,
+               "verify     %lld viable + %lld non-viable starts (with replacement), %g s, "
+               "tau %.4g s, RK4 <= %.4g s, seed %llu, %.1f s on %d threads\n",
+               static_cast<long long>(v.samples), static_cast<long long>(v.samples), v.horizon,
+               v.tau, v.max_step, static_cast<unsigned long long>(v.seed), v.wall_seconds,
+               v.threads);
+  std::fprintf(out, "  %-10s %-11s %8s %7s %8s %9s %11s %10s %18s\n", "policy", "wind", "viable",
+               "leaks", "leak", "upper95", "first leak", "non-viable", "driven out");
+  for (const VerifyCase& c : v.cases) {
+    const double leak = c.viable_starts ? 100.0 * c.leaks / c.viable_starts : 0.0;
+    const double out_frac = c.nonviable_starts ? 100.0 * c.driven_out / c.nonviable_starts : 0.0;
+    std::fprintf(out, "  %-10s %-11s %8lld %7lld %7.2f%% %8.3f%% %11s %10lld %9lld (%5.1f%%)\n",
+                 c.policy.c_str(), c.wind.c_str(), static_cast<long long>(c.viable_starts),
+                 static_cast<long long>(c.leaks), leak, 100 * c.leak_upper95,
+                 c.leaks ? absl::StrFormat("%.2f s", c.first_leak_s).c_str() : "-",
+                 static_cast<long long>(c.nonviable_starts), static_cast<long long>(c.driven_out),
+                 out_frac);
+  }
+  if (!v.note.empty()) std::fprintf(out, "  (%s)\n", v.note.c_str());
+}
 
 void PrintSummary(const Kernel& k, std::FILE* out) {
   const SolveStats& s = k.stats;
@@ -116,6 +143,7 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
     vmax = *hi;
   }
   std::fprintf(out, "values     min %.4g, max %.4g\n", vmin, vmax);
+  PrintVerification(k, out);
 }
 
 std::string InfoJson(const Kernel& k) {
@@ -265,6 +293,76 @@ int RunInfo(const std::string& path, bool json) {
   } else {
     PrintSummary(*k, stdout);
   }
+  return 0;
+}
+
+struct VerifyFlags {
+  int64_t samples = 2000;
+  double horizon = 100;
+  uint64_t seed = 1;
+  double tau = 0;
+  double max_step = 0.02;
+  int max_vertices = 8;
+  int threads = 0;
+  bool dry_run = false;
+  bool quiet = false;
+};
+
+// Flies the kernel's own model from sampled starts (solver/verify.h) and writes the figures
+// into the file's /stats/verification, the whole file rewritten atomically.
+int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegistry& models) {
+  absl::StatusOr<Kernel> k = ReadKernel(path);
+  if (!k.ok()) return Fail(k.status());
+  if (!k->complete) {
+    return Fail(absl::FailedPreconditionError(
+        absl::StrCat(path, ": a checkpoint, not a finished kernel: nothing to verify")));
+  }
+  absl::StatusOr<std::unique_ptr<Dynamics>> model = models.Create(k->model, k->parameters);
+  if (!model.ok()) return Fail(model.status());
+  VerifyOptions o;
+  o.samples = flags.samples;
+  o.horizon = flags.horizon;
+  o.seed = flags.seed;
+  o.tau = flags.tau;
+  o.max_step = flags.max_step;
+  o.max_vertices = flags.max_vertices;
+  o.threads = flags.threads;
+  int64_t shown_percent = -1;
+  if (!flags.quiet) {
+    o.progress = [&](int64_t done, int64_t total) {
+      const int64_t percent = 100 * done / total;
+      if (percent == shown_percent) return;
+      shown_percent = percent;
+      std::fprintf(stderr, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
+                   static_cast<long long>(done), static_cast<long long>(total),
+                   static_cast<long long>(percent));
+    };
+  }
+  absl::StatusOr<Verification> v = VerifyKernel(*k, **model, o);
+  if (shown_percent >= 0) std::fprintf(stderr, "\n");
+  if (!v.ok()) return Fail(v.status());
+  k->stats.verification = *std::move(v);
+  Kernel shown;
+  shown.stats.verification = k->stats.verification;
+  PrintVerification(shown, stdout);
+  const Verification& r = k->stats.verification;
+  int printed = 0;
+  for (const VerifyLeak& l : r.leaks) {
+    if (printed++ == 20) {
+      std::printf("  ... %zu leaks stored in the file, the first 20 shown\n", r.leaks.size());
+      break;
+    }
+    std::string start;
+    for (double x : l.start)
+      absl::StrAppend(&start, start.empty() ? "" : ", ", absl::StrFormat("%.4g", x));
+    std::printf("  leak: %s / %s from (%s) through %s at %.2f s\n",
+                r.cases[l.verify_case].policy.c_str(), r.cases[l.verify_case].wind.c_str(),
+                start.c_str(), l.face.c_str(), l.time);
+  }
+  if (flags.dry_run) return 0;
+  absl::Status s = WriteKernel(*k, path);
+  if (!s.ok()) return Fail(s);
+  std::printf("written    %s (/stats/verification)\n", path.c_str());
   return 0;
 }
 
@@ -487,6 +585,40 @@ int main(int argc, char** argv) {
   std::string geometry_spec;
   geometry->add_option("spec", geometry_spec, "problem spec (JSON)")->required();
 
+  CLI::App* verify = app.add_subcommand(
+      "verify",
+      "fly the kernel's model from sampled viable and non-viable starts under eq. (12) (and "
+      "INNER's certified strategy) against the adversary, random and held vertex winds; write "
+      "leak and tightness into the file's /stats");
+  std::string verify_path;
+  viab::VerifyFlags verify_flags;
+  verify->add_option("kernel", verify_path, "kernel file (rewritten atomically)")->required();
+  verify->add_option("--samples", verify_flags.samples, "starts per class (viable, non-viable)")
+      ->check(CLI::Range(int64_t{1}, int64_t{10000000}))
+      ->capture_default_str();
+  verify->add_option("--horizon", verify_flags.horizon, "seconds flown")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  verify->add_option("--seed", verify_flags.seed, "seed of the starts and the random winds")
+      ->capture_default_str();
+  verify
+      ->add_option("--tau", verify_flags.tau,
+                   "eq. (12)'s decision interval, s (default: the kernel's delta for OUTER and "
+                   "INNER, 0.2 s for UPWIND)")
+      ->check(CLI::NonNegativeNumber);
+  verify->add_option("--max-step", verify_flags.max_step, "RK4 step at most, s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  verify
+      ->add_option("--max-vertices", verify_flags.max_vertices,
+                   "held vertices flown; more disturbance candidates: a seeded sample")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
+  verify->add_option("--threads", verify_flags.threads, "threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
+  verify->add_flag("--dry-run", verify_flags.dry_run, "print, do not write the file");
+  verify->add_flag("-q,--quiet", verify_flags.quiet, "no progress bar");
+
   CLI11_PARSE(app, argc, argv);
 #ifdef VIAB_HAVE_MPI
   // Under mpirun/srun a solve runs distributed; MPI is initialised only then.
@@ -506,6 +638,7 @@ int main(int argc, char** argv) {
   if (models->parsed()) return viab::RunModels(registry);
   if (geometry->parsed()) return viab::RunGeometry(geometry_spec, registry);
   if (history->parsed()) return viab::RunHistory(history_path, history_out);
+  if (verify->parsed()) return viab::RunVerify(verify_path, verify_flags, registry);
   if (spec.empty() || out.empty()) {
     std::fprintf(stderr, "viabsolve: error: give SPEC.json and -o KERNEL.h5 (see --help)\n");
     return 2;
