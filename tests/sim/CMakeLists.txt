@@ -23,7 +23,7 @@ gtest_discover_tests(reduced_model_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS s
 
 # The reduced aircraft's sub-games (issue 25, route A) against the 7-state model.
 add_executable(sub_games_test sub_games_test.cc)
-target_link_libraries(sub_games_test PRIVATE viab_reduced_model viab_viability GTest::gtest_main
+target_link_libraries(sub_games_test PRIVATE viab_reduced_model viab_viability viab_base GTest::gtest_main
                                              viab_warnings)
 target_compile_definitions(sub_games_test PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(sub_games_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim)

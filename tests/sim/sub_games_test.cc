@@ -3,10 +3,12 @@
 #include "sim/reduced/sub_games.h"
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "base/file.h"
 #include "gtest/gtest.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
@@ -189,6 +191,28 @@ TEST(SubGamesTest, BracketsCarryTheirClaims) {
     ASSERT_TRUE(kernel.ok()) << kernel.status();
     EXPECT_EQ(kernel->stats.soundness, outer ? Soundness::kNone : Soundness::kInner) << algorithm;
   }
+}
+
+// examples/decomposed (written by its make_specs.py): every spec builds, names a sub-game, and
+// takes the coupling adversarially for INNER and cooperatively for OUTER.
+TEST(SubGamesTest, ShippedSpecsBuild) {
+  int specs = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(VIAB_EXAMPLES_DIR) + "/decomposed")) {
+    if (entry.path().extension() != ".json") continue;
+    ++specs;
+    const std::string path = entry.path().string();
+    absl::StatusOr<std::string> json = base::ReadFile(path);
+    ASSERT_TRUE(json.ok()) << json.status();
+    absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(*json);
+    ASSERT_TRUE(spec.ok()) << path << ": " << spec.status();
+    absl::StatusOr<Problem> problem = BuildProblem(*spec, sim::Registry());
+    ASSERT_TRUE(problem.ok()) << path << ": " << problem.status();
+    const auto* game = dynamic_cast<const ReducedSubGame*>(problem->model.get());
+    ASSERT_NE(game, nullptr) << path;
+    EXPECT_EQ(game->cooperative(), problem->settings.algorithm == AlgorithmKind::kOuter) << path;
+  }
+  EXPECT_GE(specs, 12);
 }
 
 }  // namespace

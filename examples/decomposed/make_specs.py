@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Writes the decomposed-game specs of this folder (issue 25, route A; docs/validation.md,
+"Decomposed games"): the reduced aircraft's sub-games (sim/reduced/sub_games.h) on Table 1's
+box with Table 2-3's commands and wind, each bracket at three resolutions.
+
+  INNER: the coupling states adversarial (extra disturbances, cooperative 0);
+  OUTER: the coupling states cooperative (extra controls, cooperative 1).
+
+A coupling input ranges over the other sub-game's box (Table 1's, unless a band is given):
+each INNER keeps its own state in its box, which is what makes the product sound.
+Run from anywhere: python3 examples/decomposed/make_specs.py
+"""
+import json
+import os
+
+# Table 1's box, Table 2's commands, Table 3's wind (examples/reduced_aircraft_demo.json).
+BOX = {"h": ("m", 9955, 10045), "V_K": ("m/s", 170, 230), "gamma_K": ("deg", -5.2, 5.2),
+       "chi_K": ("deg", -1.5, 1.5), "alpha_K": ("deg", -3.9, 14.9), "mu_K": ("deg", -13, 13),
+       "delta_T": ("%", 70, 110)}
+COMMANDS = {"alpha_K_c": ("deg", -3, 11.5), "mu_K_c": ("deg", -10, 10),
+            "delta_T_c": ("%", 80, 100)}
+# states, commands, coupling states (the layouts of sim/reduced/sub_games.cc)
+GAMES = {
+    "longitudinal": (["h", "V_K", "gamma_K", "alpha_K", "delta_T"], ["alpha_K_c", "delta_T_c"],
+                     ["mu_K"]),
+    "lateral": (["chi_K", "mu_K"], ["mu_K_c"], ["h", "V_K", "gamma_K", "alpha_K", "delta_T"]),
+    "fast": (["h", "gamma_K", "alpha_K"], ["alpha_K_c"], ["V_K", "mu_K", "delta_T"]),
+    "energy": (["V_K", "delta_T"], ["delta_T_c"], ["h", "gamma_K", "alpha_K", "mu_K"]),
+}
+
+
+def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_count=2,
+         box=None, commands=None, delta=None):
+    states, own, coupling = GAMES[game]
+    box = dict(BOX, **(box or {}))
+    commands = dict(COMMANDS, **(commands or {}))
+    cooperative = algorithm == "OUTER"
+
+    def candidates(name, unit, lower, upper, count):
+        return {"name": name, "unit": unit, "lower": lower, "upper": upper, "count": count}
+
+    axes = [{"name": s, "unit": box[s][0], "lower": box[s][1], "upper": box[s][2], "nodes": n}
+            for s, n in zip(states, nodes)]
+    controls = [candidates(c, *commands[c], command_count) for c in own]
+    coupled = [candidates(c, *box[c], k) for c, k in zip(coupling, coupling_counts)]
+    wind = [candidates(w, "m/s", -3, 3, wind_count) for w in ("u_W", "v_W", "w_W")]
+    solver = {"algorithm": algorithm}
+    if delta:
+        solver.update({"time_step": "FIXED", "fixed_delta_s": delta})
+    return {
+        "name": f"{game} sub-game, {'cooperative' if cooperative else 'adversarial'} coupling, "
+                f"{algorithm}, {title}",
+        "model": "reduced_" + game,
+        "parameters": {"cooperative": 1 if cooperative else 0},
+        "axes": axes,
+        "controls": controls + (coupled if cooperative else []),
+        "disturbances": wind + ([] if cooperative else coupled),
+        "solver": solver,
+    }
+
+
+# The node counts: the longitudinal budget goes to the slow axes (h, V_K, gamma_K), the lateral
+# game is 2-D. Sized for a 2-core machine (the fine longitudinal spec: 1.1e7 nodes).
+RESOLUTIONS = {
+    "longitudinal": {"coarse": [20, 16, 20, 16, 10], "medium": [26, 21, 26, 21, 13],
+                     "fine": [32, 26, 32, 26, 16]},
+    "lateral": {"coarse": [100, 100], "medium": [200, 200], "fine": [400, 400]},
+}
+COUPLING_COUNTS = {"longitudinal": [3], "lateral": [3, 5, 3, 20, 3]}
+
+# Bands around section 6.3's trim (h 9980 m, V_K 186 m/s, alpha_K 2.36 deg, delta_T 84.4 %):
+# what a smaller box of the other game would have to guarantee (docs/validation.md).
+LATERAL_BAND = {"alpha_K": ("deg", 0, 5), "V_K": ("m/s", 180, 195), "gamma_K": ("deg", -1, 1)}
+LATERAL_BAND_RUNS = {"coarse": ([400, 400], 0.02), "medium": ([1200, 200], 0.02),
+                     "fine": ([2400, 400], 0.02)}
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    out = {}
+    for game, resolutions in RESOLUTIONS.items():
+        for level, nodes in resolutions.items():
+            for algorithm in ("INNER", "OUTER"):
+                out[f"{game}_{algorithm.lower()}_{level}.json"] = spec(
+                    game, algorithm, nodes, COUPLING_COUNTS[game], level)
+    for level, (nodes, delta) in LATERAL_BAND_RUNS.items():
+        out[f"lateral_inner_band_{level}.json"] = spec(
+            "lateral", "INNER", nodes, [2, 5, 3, 11, 3], f"trim bands, {level}", command_count=5,
+            wind_count=3, box=LATERAL_BAND, delta=delta)
+    for name, s in out.items():
+        with open(os.path.join(here, name), "w") as f:
+            json.dump(s, f, indent=2)
+            f.write("\n")
+
+
+if __name__ == "__main__":
+    main()
