@@ -15,7 +15,12 @@ packages=(
   podman runc catatonit
   prometheus-cpp-dev qemu-user debootstrap dpkg-dev
   python3-grpcio python3-protobuf python3-matplotlib
+  libcpp-httplib-dev openssl
+  chromium
 )
+# libcpp-httplib-dev: viabd's HTTP/JSON API and web page (--http-listen). chromium: the page's
+# browser tests (ctest -L web), headless, driven over the DevTools protocol's pipe by
+# tests/web/cdp.py with Python's standard library only (no npm package, nothing fetched later).
 
 missing=()
 for p in "${packages[@]}"; do

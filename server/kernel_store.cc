@@ -81,7 +81,11 @@ absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& nam
 absl::StatusOr<std::shared_ptr<const LoadedKernel>> LoadKernelFile(const std::string& name,
                                                                    const std::string& path,
                                                                    const ModelRegistry& registry) {
+  const auto start = std::chrono::steady_clock::now();
   ASSIGN_OR_RETURN(std::shared_ptr<LoadedKernel> k, LoadMutable(name, path, registry));
+  k->load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  k->loaded_unix =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   return std::shared_ptr<const LoadedKernel>(std::move(k));
 }
 

@@ -36,6 +36,8 @@ struct LoadedKernel {
   uint64_t file_bytes = 0;
   FileStamp stamp;
   float value_min = 0, value_max = 0;
+  // When it was loaded (Unix seconds) and how long reading and verifying it took.
+  double loaded_unix = 0, load_seconds = 0;
   Kernel kernel;
   std::unique_ptr<Dynamics> model;
 };

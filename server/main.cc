@@ -7,6 +7,7 @@
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
 //         [--solve-nice 10] [--port-file FILE] [--log-format text|json]
 //         [--metrics-listen 127.0.0.1:9464]
+//         [--http-listen 127.0.0.1:8080 [--http-port-file FILE] [--http-allow-origin ORIGIN]]
 //         [--launcher in-process|mpirun [--mpi-ranks 2] [--mpirun PATH] [--mpirun-args "ARGS"]
 //          [--viabsolve PATH]]
 //
@@ -16,6 +17,7 @@
 #include <csignal>
 #include <cstdio>
 #include <optional>
+#include <tuple>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/ascii.h"
@@ -36,7 +38,7 @@ namespace {
 // file, the log format) or are checked and turned into options by ResolveFlags.
 struct Flags {
   ServerOptions server;
-  std::string token_file, port_file;
+  std::string token_file, port_file, http_port_file;
   std::string log_format = "text";
   // Strings, checked in ResolveFlags: a bad value must exit 2 naming the flag, like every start
   // error.
@@ -97,6 +99,14 @@ void DeclareServingFlags(CLI::App& app, Flags& f) {
       ->capture_default_str();
   app.add_option("--metrics-listen", o.metrics_listen,
                  "serve Prometheus metrics on http://HOST:PORT/metrics (default: off)");
+  app.add_option("--http-listen", o.http_listen,
+                 "serve the HTTP/JSON API and the web page on HOST:PORT (default: off; the same "
+                 "token, TLS and loopback rule as --listen; port 0: any free port)");
+  app.add_option("--http-port-file", f.http_port_file,
+                 "write the HTTP port listened on to this file");
+  app.add_option("--http-allow-origin", o.http_allow_origin,
+                 "CORS: let scripts of this one origin (e.g. https://app.example) call the HTTP "
+                 "API (default: none)");
 }
 
 // How a job's solve runs. Declared after the serving flags: --help lists them in this order.
@@ -221,14 +231,27 @@ void AnnounceServing(const Flags& f, const Server& server) {
            {"token", !o.token.empty()},
            {"tls", !o.tls_cert.empty()},
            {"launcher", server.launcher()},
-           {"metrics_port", server.metrics_port()}});
-  if (!f.port_file.empty()) {
-    // Scripts poll for this file and read it at once: it must appear whole. A failure is
-    // reported but does not stop a server that is already serving.
-    if (absl::Status s = base::WriteFileAtomically(f.port_file, absl::StrCat(server.port(), "\n"));
-        !s.ok()) {
-      LogError("port_file_failed", absl::StrCat("--port-file ", s.message()),
-               {{"flag", "--port-file"}, {"path", f.port_file}});
+           {"metrics_port", server.metrics_port()},
+           {"http_port", server.http_port()}});
+  if (server.http_port() > 0) {
+    // The page's address, for a person: the host as given, the port as bound.
+    std::string host = o.http_listen.substr(0, o.http_listen.rfind(':'));
+    if (host == "0.0.0.0" || host == "[::]") host = "localhost";
+    const std::string url = absl::StrCat(o.tls_cert.empty() ? "http" : "https", "://", host, ":",
+                                         server.http_port(), "/");
+    LogInfo("http_listening", absl::StrCat("web page and HTTP API on ", url),
+            {{"http_port", server.http_port()}, {"url", url}});
+  }
+  // Scripts poll for these files and read them at once: they must appear whole (the HTTP
+  // port's first: a script that waits for the gRPC one may then read both). A failure is
+  // reported but does not stop a server that is already serving.
+  for (auto [path, flag, port] :
+       {std::tuple{f.http_port_file, "--http-port-file", server.http_port()},
+        std::tuple{f.port_file, "--port-file", server.port()}}) {
+    if (path.empty()) continue;
+    if (absl::Status s = base::WriteFileAtomically(path, absl::StrCat(port, "\n")); !s.ok()) {
+      LogError("port_file_failed", absl::StrCat(flag, " ", s.message()),
+               {{"flag", flag}, {"path", path}});
     }
   }
 }

@@ -136,30 +136,31 @@ absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem:
 }
 
 // Refuses what would open every mutation to the network, warns about a token sent in clear.
-// Checked before the store is touched, like every flag.
-absl::Status CheckExposure(const ServerOptions& options) {
-  if (IsLoopbackListen(options.listen)) return absl::OkStatus();
+// Checked before the store is touched, like every flag, for each listener (`flag` names it).
+absl::Status CheckExposure(const ServerOptions& options, const std::string& listen,
+                           const char* flag) {
+  if (IsLoopbackListen(listen)) return absl::OkStatus();
   const bool tls = !options.tls_cert.empty();
   if (options.token.empty()) {
     if (!options.allow_unauthenticated) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "--listen ", options.listen,
+          flag, " ", listen,
           ": not a loopback address, and no --token or --token-file: anyone who reaches the "
           "port could submit solves, cancel jobs and delete kernels. Give a token (with TLS "
           "beyond a trusted network), or --allow-unauthenticated when the network in front "
           "(a firewall, a published port, a Kubernetes Service) decides who connects"));
     }
     LogWarn("unauthenticated_listen",
-            absl::StrCat("--listen ", options.listen,
+            absl::StrCat(flag, " ", listen,
                          " without a token (--allow-unauthenticated): whoever reaches the port "
                          "can submit solves, cancel jobs and delete kernels"),
-            {{"listen", options.listen}, {"tls", tls}});
+            {{"listen", listen}, {"flag", flag}, {"tls", tls}});
   } else if (!tls) {
     LogWarn("token_without_tls",
-            absl::StrCat("--listen ", options.listen,
+            absl::StrCat(flag, " ", listen,
                          " with a token but no TLS: the token crosses the network in clear "
                          "(--tls-cert/--tls-key)"),
-            {{"listen", options.listen}});
+            {{"listen", listen}, {"flag", flag}});
   }
   return absl::OkStatus();
 }
@@ -200,7 +201,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::InvalidArgumentError("models: no model registry given (ServerOptions.models)");
   }
   // Checked before the store is touched: a bad flag is refused with nothing changed.
-  RETURN_IF_ERROR(CheckExposure(options));
+  RETURN_IF_ERROR(CheckExposure(options, options.listen, "--listen"));
+  if (!options.http_listen.empty()) {
+    RETURN_IF_ERROR(CheckExposure(options, options.http_listen, "--http-listen"));
+  }
   std::unique_ptr<SolveLauncher> launcher;
   if (options.launcher == "mpirun") {
     ASSIGN_OR_RETURN(launcher, MpirunLauncher::Create(options.mpirun));
@@ -318,6 +322,16 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     ASSIGN_OR_RETURN(s->metrics_http_,
                      MetricsHttpServer::Start(options.metrics_listen, s->metrics_.get()));
   }
+  if (!options.http_listen.empty()) {
+    HttpOptions http;
+    http.listen = options.http_listen;
+    http.tls_cert = options.tls_cert;
+    http.tls_key = options.tls_key;
+    http.allow_origin = options.http_allow_origin;
+    ASSIGN_OR_RETURN(s->http_,
+                     HttpApi::Start(http, {s->kernel_service_.get(), s->solve_service_.get(),
+                                           s->health_service_.get(), s->metrics_.get()}));
+  }
   s->manager_->Start();
   s->rescan_seconds_ = options.rescan_seconds;
   if (options.rescan_seconds > 0) s->rescanner_ = std::thread([p = s.get()] { p->RescanLoop(); });
@@ -357,6 +371,8 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
     server_->Shutdown(std::chrono::system_clock::now() + grace);
     server_->Wait();
   }
+  // After gRPC's grace: its requests in flight finish (a watch stream ends, stopping_ is set).
+  if (http_) http_->Stop();
   metrics_http_.reset();
 }
 

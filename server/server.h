@@ -15,6 +15,7 @@
 #include "absl/status/statusor.h"
 #include "grpcpp/server.h"
 #include "server/grpc_services.h"
+#include "server/http_api.h"
 #include "server/job_store.h"
 #include "server/kernel_store.h"
 #include "server/metrics.h"
@@ -40,6 +41,10 @@ struct ServerOptions {
   bool allow_unauthenticated = false;
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
+  // HOST:PORT of the HTTP/JSON API and the web page (server/http_api.h); empty: none. The same
+  // token and TLS as the gRPC listener, and the same refusal beyond loopback without a token.
+  std::string http_listen;
+  std::string http_allow_origin;  // CORS: one origin allowed; empty: none
   // The models kernels and solves are built with (required; the caller's, e.g. viabd's main
   // registers the example and aircraft models). Must outlive the server.
   const ModelRegistry* models = nullptr;
@@ -62,6 +67,8 @@ class Server {
   const std::string& launcher() const { return launcher_; }
   // The metrics endpoint's port (0 when --metrics-listen is off).
   int metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
+  // The HTTP API's port (0 when --http-listen is off).
+  int http_port() const { return http_ ? http_->port() : 0; }
   // Health turns NOT_SERVING, running jobs checkpoint (they resume on the next start), and
   // calls in flight get until `grace` to finish before they are cancelled.
   void Shutdown(std::chrono::milliseconds grace);
@@ -83,6 +90,7 @@ class Server {
   std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<MetricsHttpServer> metrics_http_;
+  std::unique_ptr<HttpApi> http_;
   void RescanLoop();
 
   std::thread rescanner_;

@@ -172,6 +172,11 @@ grpc::Status KernelServiceImpl::ListKernels(const Call&, const v1::ListKernelsRe
     s->set_nodes(k->kernel.grid.size());
     s->set_kernel_fraction(k->kernel.stats.kernel_fraction);
     s->set_file_bytes(k->file_bytes);
+    for (const GridAxis& a : k->kernel.grid.axes()) s->add_shape(a.nodes);
+    s->set_algorithm(AlgorithmName(k->kernel.stats.algorithm));
+    s->set_soundness(SoundnessName(k->kernel.stats.soundness));
+    s->set_loaded_unix(k->loaded_unix);
+    s->set_load_seconds(k->load_seconds);
   }
   return grpc::Status::OK;
 }
