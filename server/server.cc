@@ -136,30 +136,31 @@ absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem:
 }
 
 // Refuses what would open every mutation to the network, warns about a token sent in clear.
-// Checked before the store is touched, like every flag.
-absl::Status CheckExposure(const ServerOptions& options) {
-  if (IsLoopbackListen(options.listen)) return absl::OkStatus();
+// Checked before the store is touched, like every flag, for each listener (`flag` names it).
+absl::Status CheckExposure(const ServerOptions& options, const std::string& listen,
+                           const char* flag) {
+  if (IsLoopbackListen(listen)) return absl::OkStatus();
   const bool tls = !options.tls_cert.empty();
   if (options.token.empty()) {
     if (!options.allow_unauthenticated) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "--listen ", options.listen,
+          flag, " ", listen,
           ": not a loopback address, and no --token or --token-file: anyone who reaches the "
           "port could submit solves, cancel jobs and delete kernels. Give a token (with TLS "
           "beyond a trusted network), or --allow-unauthenticated when the network in front "
           "(a firewall, a published port, a Kubernetes Service) decides who connects"));
     }
     LogWarn("unauthenticated_listen",
-            absl::StrCat("--listen ", options.listen,
+            absl::StrCat(flag, " ", listen,
                          " without a token (--allow-unauthenticated): whoever reaches the port "
                          "can submit solves, cancel jobs and delete kernels"),
-            {{"listen", options.listen}, {"tls", tls}});
+            {{"listen", listen}, {"flag", flag}, {"tls", tls}});
   } else if (!tls) {
     LogWarn("token_without_tls",
-            absl::StrCat("--listen ", options.listen,
+            absl::StrCat(flag, " ", listen,
                          " with a token but no TLS: the token crosses the network in clear "
                          "(--tls-cert/--tls-key)"),
-            {{"listen", options.listen}});
+            {{"listen", listen}, {"flag", flag}});
   }
   return absl::OkStatus();
 }
@@ -200,7 +201,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     return absl::InvalidArgumentError("models: no model registry given (ServerOptions.models)");
   }
   // Checked before the store is touched: a bad flag is refused with nothing changed.
-  RETURN_IF_ERROR(CheckExposure(options));
+  RETURN_IF_ERROR(CheckExposure(options, options.listen, "--listen"));
+  if (!options.http_listen.empty()) {
+    RETURN_IF_ERROR(CheckExposure(options, options.http_listen, "--http-listen"));
+  }
   std::unique_ptr<SolveLauncher> launcher;
   if (options.launcher == "mpirun") {
     ASSIGN_OR_RETURN(launcher, MpirunLauncher::Create(options.mpirun));
@@ -235,6 +239,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   s->solve_service_ =
       std::make_unique<SolveServiceImpl>(s->manager_.get(), s->auth_.get(), &s->stopping_);
   s->health_service_ = std::make_unique<HealthServiceImpl>(&s->stopping_);
+  s->grpc_kernel_service_ = std::make_unique<GrpcKernelService>(s->kernel_service_.get());
+  s->grpc_solve_service_ = std::make_unique<GrpcSolveService>(s->solve_service_.get());
+  s->grpc_health_service_ = std::make_unique<GrpcHealthService>(s->health_service_.get());
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!options.tls_cert.empty()) {
@@ -299,11 +306,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   // Feedback throughput with 16 clients on 2 cores (docs/performance.md).
   builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS,
                               std::max(2, options.max_pollers));
-  builder.RegisterService(s->kernel_service_.get());
-  builder.RegisterService(s->solve_service_.get());
+  builder.RegisterService(s->grpc_kernel_service_.get());
+  builder.RegisterService(s->grpc_solve_service_.get());
   // Our own grpc.health.v1.Health rather than grpc::EnableDefaultHealthCheckService: the
   // default one carries no descriptor that reflection could describe (docs/server.md).
-  builder.RegisterService(s->health_service_.get());
+  builder.RegisterService(s->grpc_health_service_.get());
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   interceptors.push_back(MetricsInterceptorFactory(s->metrics_.get()));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
@@ -314,6 +321,16 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   if (!options.metrics_listen.empty()) {
     ASSIGN_OR_RETURN(s->metrics_http_,
                      MetricsHttpServer::Start(options.metrics_listen, s->metrics_.get()));
+  }
+  if (!options.http_listen.empty()) {
+    HttpOptions http;
+    http.listen = options.http_listen;
+    http.tls_cert = options.tls_cert;
+    http.tls_key = options.tls_key;
+    http.allow_origin = options.http_allow_origin;
+    ASSIGN_OR_RETURN(s->http_,
+                     HttpApi::Start(http, {s->kernel_service_.get(), s->solve_service_.get(),
+                                           s->health_service_.get(), s->metrics_.get()}));
   }
   s->manager_->Start();
   s->rescan_seconds_ = options.rescan_seconds;
@@ -354,6 +371,8 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
     server_->Shutdown(std::chrono::system_clock::now() + grace);
     server_->Wait();
   }
+  // After gRPC's grace: its requests in flight finish (a watch stream ends, stopping_ is set).
+  if (http_) http_->Stop();
   metrics_http_.reset();
 }
 
