@@ -75,6 +75,29 @@ LATERAL_BAND_RUNS = {"coarse": ([400, 400], 0.02), "medium": ([1200, 200], 0.02)
                      "fine": ([2400, 400], 0.02)}
 
 
+# Smaller boxes around the trim (sound for INNER: its strategy keeps the state in the smaller box),
+# with the commands narrowed to match; the fast and energy games' bands are each other's boxes.
+TRIM_BOX = {"h": ("m", 9960, 10000), "V_K": ("m/s", 182, 192), "gamma_K": ("deg", -1, 1),
+            "alpha_K": ("deg", 0.5, 4.5), "delta_T": ("%", 75, 100)}
+TRIM_ALPHA_C = {"alpha_K_c": ("deg", 0.5, 4.5)}
+FAST_NARROW = dict(TRIM_BOX, V_K=("m/s", 185, 187), delta_T=("%", 80, 90))
+SPLIT_BAND = {"V_K": ("m/s", 180, 195), "gamma_K": ("deg", -0.5, 0.5),
+              "alpha_K": ("deg", 1.5, 3.5)}
+BAND_RUNS = {
+    "longitudinal_inner_trim_box.json": dict(
+        game="longitudinal", nodes=[26, 41, 21, 11, 11], coupling_counts=[3], command_count=3,
+        wind_count=3, box=TRIM_BOX, commands=TRIM_ALPHA_C, delta=0.3),
+    "fast_inner_narrow_band.json": dict(
+        game="fast", nodes=[41, 101, 41], coupling_counts=[2, 3, 2], command_count=5,
+        wind_count=3, box=FAST_NARROW, commands=TRIM_ALPHA_C, delta=0.2),
+    "fast_inner_band.json": dict(
+        game="fast", nodes=[91, 51, 41], coupling_counts=[3, 3, 3], box=SPLIT_BAND,
+        commands={"alpha_K_c": ("deg", 1.5, 3.5)}),
+    "energy_inner_band.json": dict(
+        game="energy", nodes=[601, 41], coupling_counts=[2, 3, 3, 3], box=SPLIT_BAND),
+}
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     out = {}
@@ -87,6 +110,8 @@ def main():
         out[f"lateral_inner_band_{level}.json"] = spec(
             "lateral", "INNER", nodes, [2, 5, 3, 11, 3], f"trim bands, {level}", command_count=5,
             wind_count=3, box=LATERAL_BAND, delta=delta)
+    for name, kwargs in BAND_RUNS.items():
+        out[name] = spec(algorithm="INNER", title="bands around the trim", **kwargs)
     for name, s in out.items():
         with open(os.path.join(here, name), "w") as f:
             json.dump(s, f, indent=2)
