@@ -45,9 +45,26 @@ std::vector<double> Margins(const Problem& p, const KernelGeometry& geo, double 
       lm += b.state[i][j] * b.speed[j] / 2;
     }
     m[i] = (outer ? grid.spacing(i) : grid.spacing(i) / 2) + delta * lh + delta * delta * lm +
-           delta * (outer ? geo.quantisation[i] : v_margin[i]);
+           delta * (outer ? geo.quantisation[i] + geo.interval[i] : v_margin[i]);
   }
   return m;
+}
+
+// The interval of an interval control (SolverSettings::interval_controls), else nothing.
+bool IsInterval(const Problem& p, int j) {
+  return p.settings.interval_controls && IntervalControls(*p.model)[j];
+}
+
+// OUTER with interval controls searches one candidate per interval, its midpoint: with the
+// gap taken as the interval's width (Margins' q), the window around the midpoint's landing
+// is the union of the windows around every point of the interval's landing segment, with no
+// velocity beyond the interval's. Candidates would add +-gap/2 of it at the segment's ends.
+CandidateSet SchemeControls(const Problem& p) {
+  std::vector<std::vector<double>> values = p.controls.all_values();
+  for (int j = 0; j < p.controls.components(); ++j) {
+    if (IsInterval(p, j)) values[j] = {0.5 * (p.controls.lower(j) + p.controls.upper(j))};
+  }
+  return CandidateSet(std::move(values));
 }
 
 // Component indices of every combination of a candidate set (mixed radix, last fastest).
@@ -85,6 +102,7 @@ class DiscriminatingScheme : public Scheme {
  public:
   DiscriminatingScheme(const Problem& p, KernelGeometry geo, int threads)
       : p_(p),
+        controls_(SchemeControls(p)),
         grid_(p.grid),
         geo_(std::move(geo)),
         outer_(p.settings.algorithm == AlgorithmKind::kOuter),
@@ -142,6 +160,8 @@ class DiscriminatingScheme : public Scheme {
   int64_t Land(int i, int k, int d) const;
 
   const Problem& p_;
+  // What the sweep searches: the spec's candidates, an interval control as its midpoint.
+  const CandidateSet controls_;
   const Grid& grid_;
   KernelGeometry geo_;
   const bool outer_;
@@ -198,10 +218,10 @@ void DiscriminatingScheme::PlanColumns() {
   columns_ = 0;
   for (int i = 0; i < n; ++i) {
     AxisTerm& t = terms_[i];
-    for (int j = 0; j < p_.controls.components(); ++j) {
-      if (s.control[i][j] && p_.controls.values(j).size() > 1) {
+    for (int j = 0; j < controls_.components(); ++j) {
+      if (s.control[i][j] && controls_.values(j).size() > 1) {
         t.controls.push_back(j);
-        t.control_combos *= static_cast<int64_t>(p_.controls.values(j).size());
+        t.control_combos *= static_cast<int64_t>(controls_.values(j).size());
       }
     }
     for (int k = 0; k < p_.disturbances.components(); ++k) {
@@ -213,16 +233,16 @@ void DiscriminatingScheme::PlanColumns() {
     t.first_column = columns_;
     columns_ += outer_ ? t.control_combos * t.disturbance_combos : t.control_combos;
   }
-  const auto iu = ComponentIndices(p_.controls);
+  const auto iu = ComponentIndices(controls_);
   const auto iv = ComponentIndices(p_.disturbances);
-  pairs_u_ = p_.controls.size();
+  pairs_u_ = controls_.size();
   pairs_v_ = outer_ ? p_.disturbances.size() : 1;
   pair_columns_.assign(pairs_u_ * pairs_v_, std::vector<int32_t>(n));
   for (int64_t a = 0; a < pairs_u_; ++a) {
     for (int64_t b = 0; b < pairs_v_; ++b) {
       for (int i = 0; i < n; ++i) {
         const AxisTerm& t = terms_[i];
-        const int64_t cu = OwnCombination(t.controls, p_.controls, iu[a]);
+        const int64_t cu = OwnCombination(t.controls, controls_, iu[a]);
         const int64_t cv = outer_ ? OwnCombination(t.disturbances, p_.disturbances, iv[b]) : 0;
         pair_columns_[a * pairs_v_ + b][i] =
             static_cast<int32_t>(t.first_column + (outer_ ? cu * t.disturbance_combos + cv : cu));
@@ -275,7 +295,7 @@ void DiscriminatingScheme::PlanColumns() {
 
 void DiscriminatingScheme::PlanCover() {
   const int n = grid_.dims();
-  const int64_t nu = p_.controls.size(), nv = p_.disturbances.size();
+  const int64_t nu = controls_.size(), nv = p_.disturbances.size();
   // Every (u, v) pair fills one column per axis; evaluate only pairs that fill a column no
   // earlier pair did (16 evaluations per node for the aircraft's 45 full columns).
   full_first_.assign(n, 0);
@@ -286,7 +306,7 @@ void DiscriminatingScheme::PlanCover() {
     full_count_[i] = terms_[i].control_combos * terms_[i].disturbance_combos;
     full_columns_ += full_count_[i];
   }
-  iu_ = ComponentIndices(p_.controls);
+  iu_ = ComponentIndices(controls_);
   iv_ = ComponentIndices(p_.disturbances);
   cover_.clear();
   std::vector<bool> filled(full_columns_, false);
@@ -305,7 +325,7 @@ void DiscriminatingScheme::PlanCover() {
 
 int64_t DiscriminatingScheme::FullColumn(int i, int64_t a, int64_t b) const {
   const AxisTerm& t = terms_[i];
-  return full_first_[i] + OwnCombination(t.controls, p_.controls, iu_[a]) * t.disturbance_combos +
+  return full_first_[i] + OwnCombination(t.controls, controls_, iu_[a]) * t.disturbance_combos +
          OwnCombination(t.disturbances, p_.disturbances, iv_[b]);
 }
 
@@ -333,7 +353,7 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
   const int n = grid_.dims();
   for (int j = 0; j < n; ++j) s.x[j] = grid_.coordinate(j, k[j]);
   for (auto [a, b] : cover_) {
-    p_.controls.Combination(a, absl::MakeSpan(s.u));
+    controls_.Combination(a, absl::MakeSpan(s.u));
     p_.disturbances.Combination(b, absl::MakeSpan(s.v));
     model.Evaluate(s.x, s.u, s.v, absl::MakeSpan(s.f));
     for (int i = 0; i < n; ++i) s.full[FullColumn(i, a, b)] = s.f[i] * scale_[i];
@@ -761,13 +781,18 @@ std::string DiscriminatingScheme::Describe() const {
   };
   std::vector<double> margin_cells;
   for (int i = 0; i < grid_.dims(); ++i) margin_cells.push_back(geo_.margin[i] / grid_.spacing(i));
-  return absl::StrCat(outer_ ? "outer discriminating kernel" : "inner guaranteed kernel",
-                      ": delta ", absl::StrFormat("%.4g", geo_.delta), " s, ",
-                      outer_ ? "dilation" : "one-step error", " [", fmt(margin_cells),
-                      "] cells, windows [", absl::StrJoin(window_, ", "), "] nodes, bounds ",
-                      geo_.bounds.source, ", ", columns_, " columns x ", rows_, " rows, ",
-                      pairs_u_ * pairs_v_, outer_ ? " (u, v) pairs" : " controls", ", ", threads_,
-                      " threads", empty_reason_.empty() ? "" : "; ", empty_reason_);
+  std::vector<std::string> intervals;
+  for (int j = 0; j < p_.controls.components(); ++j) {
+    if (IsInterval(p_, j)) intervals.push_back(p_.model->controls()[j].name);
+  }
+  return absl::StrCat(
+      outer_ ? "outer discriminating kernel" : "inner guaranteed kernel", ": delta ",
+      absl::StrFormat("%.4g", geo_.delta), " s, ", intervals.empty() ? "" : "interval controls [",
+      absl::StrJoin(intervals, ", "), intervals.empty() ? "" : "], ",
+      outer_ ? "dilation" : "one-step error", " [", fmt(margin_cells), "] cells, windows [",
+      absl::StrJoin(window_, ", "), "] nodes, bounds ", geo_.bounds.source, ", ", columns_,
+      " columns x ", rows_, " rows, ", pairs_u_ * pairs_v_, outer_ ? " (u, v) pairs" : " controls",
+      ", ", threads_, " threads", empty_reason_.empty() ? "" : "; ", empty_reason_);
 }
 
 }  // namespace
@@ -783,10 +808,15 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
                       p.controls, p.disturbances));
   const DynamicsBounds& b = geo.bounds.bounds;
   geo.quantisation.assign(n, 0.0);
+  geo.interval.assign(n, 0.0);
   std::vector<double> v_margin(n, 0.0);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < p.controls.components(); ++j) {
-      geo.quantisation[i] += b.control[i][j] * LargestGap(p.controls.values(j)) / 2;
+      if (IsInterval(p, j)) {
+        geo.interval[i] += b.control[i][j] * (p.controls.upper(j) - p.controls.lower(j)) / 2;
+      } else {
+        geo.quantisation[i] += b.control[i][j] * LargestGap(p.controls.values(j)) / 2;
+      }
     }
     if (!p.model->affine_in_disturbances()) {
       for (int k = 0; k < p.disturbances.components(); ++k) {
@@ -802,14 +832,17 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
   const double cap = kMaxDisplacementCells * 0.9 * fastest;
   if (delta <= 0) {
     // Preset: the delta whose largest margin per second, relative to the axis' speed, is
-    // smallest (a coarse log search; the optimum is flat).
+    // smallest (a coarse log search; the optimum is flat). An interval's own half-width is
+    // no excess (its window is the landing segment itself), so it does not count.
     double best = std::numeric_limits<double>::infinity();
     for (int s = 0; s <= 320; ++s) {
       const double d = std::min(cap, fastest * std::pow(10.0, -2.0 + s * 0.0125));
       const std::vector<double> m = Margins(p, geo, d, outer, v_margin);
       double worst = 0;
       for (int i = 0; i < n; ++i) {
-        if (b.speed[i] > 0) worst = std::max(worst, m[i] / (d * b.speed[i]));
+        if (b.speed[i] > 0) {
+          worst = std::max(worst, (m[i] - d * geo.interval[i]) / (d * b.speed[i]));
+        }
       }
       if (worst < best) {
         best = worst;

@@ -37,8 +37,13 @@ struct KernelGeometry {
   // Per axis. quantisation: the distance (per second) from any velocity the control box
   // reaches to the nearest candidate's, sum_j |df_i/du_j| gap_j / 2 (outer).
   std::vector<double> quantisation;
+  // Per axis (OUTER, SolverSettings::interval_controls): the half-width (per second) of the
+  // velocities an interval control reaches about its midpoint, sum_j |df_i/du_j| (upper_j -
+  // lower_j) / 2. In rho as delta interval_i: the window about the midpoint's landing is then
+  // the landing segment dilated by the rest of rho, and no velocity beyond the interval's.
+  std::vector<double> interval;
   // OUTER: rho_i = h_i + delta sum_j L_ij h_j / 2 + delta^2 sum_j L_ij M_j / 2
-  //        + delta quantisation_i (docs/solver.md derives it).
+  //        + delta quantisation_i + delta interval_i (docs/solver.md derives it).
   // INNER: the one-step error e_i = h_i / 2 + delta sum_j L_ij h_j / 2
   //        + delta^2 sum_j L_ij M_j / 2 (+ delta sum_k |df_i/dv_k| gap_k / 2 when f is not
   //        affine in v).

@@ -243,6 +243,23 @@ absl::StatusOr<Grid> GridFromSpec(const viab::v1::ProblemSpec& spec, const Dynam
   return Grid(std::move(axes));
 }
 
+}  // namespace
+
+std::vector<bool> IntervalControls(const Dynamics& model) {
+  const int np = static_cast<int>(model.controls().size());
+  std::vector<bool> out(np, false);
+  if (!model.affine_in_controls()) return out;
+  const Structure s = model.structure();
+  for (int j = 0; j < np; ++j) {
+    int driven = 0;
+    for (const auto& row : s.control) driven += row[j] ? 1 : 0;
+    out[j] = driven == 1;
+  }
+  return out;
+}
+
+namespace {
+
 // The solver's settings from the spec's options (every field checked, the field named).
 absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o,
                                                 bool model_constraint) {
@@ -261,6 +278,12 @@ absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o
     absl::Status st = CheckKernelAlgorithm(o, model_constraint);
     if (!st.ok()) return st;
   }
+  if (o.interval_controls() && s.algorithm == AlgorithmKind::kUpwind) {
+    return absl::InvalidArgumentError(
+        "solver.interval_controls: only the OUTER algorithm takes controls as intervals (eq. 9 "
+        "searches its candidates)");
+  }
+  s.interval_controls = o.interval_controls() && s.algorithm == AlgorithmKind::kOuter;
   s.scheme = o.scheme() == viab::v1::REFERENCE ? SchemeKind::kReference : SchemeKind::kFast;
   switch (o.time_step()) {
     case viab::v1::GLOBAL_CFL:

@@ -42,6 +42,8 @@ struct SolverSettings {
   int threads = 0;
   // Tail extrapolation (solver/acceleration.h) between the fast scheme's sweeps.
   bool tail_extrapolation = false;
+  // OUTER: controls that drive one state affinely taken as intervals (IntervalControls).
+  bool interval_controls = false;
 
   // The tolerance as a rate |dV/dt|, the quantity actually compared.
   double tolerance_rate() const { return tolerance / kToleranceReferenceStep; }
@@ -71,6 +73,10 @@ struct Subdomain {
   double Min(double local) const { return global_min ? global_min(local) : local; }
   double Max(double local) const { return global_max ? global_max(local) : local; }
 };
+
+// The control components a kernel algorithm may take as intervals: each drives exactly one
+// state's rate (Structure), and f is affine in the controls. Generic: nothing here knows a model.
+std::vector<bool> IntervalControls(const Dynamics& model);
 
 struct Problem {
   std::string name;

@@ -83,6 +83,14 @@ absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint) {
         ", the spec asks for ", AlgorithmName(asked),
         " (a kernel algorithm continues only its own iteration; solve without resume)"));
   }
+  // Interval controls change OUTER's iteration (older files have no such option: false).
+  absl::StatusOr<viab::v1::ProblemSpec> was = ParseSpecJson(checkpoint.spec_json);
+  const bool was_interval = was.ok() && was->solver().interval_controls();
+  if (asked == AlgorithmKind::kOuter && was_interval != problem.settings.interval_controls) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "resume: checkpoint was solved with solver.interval_controls ", was_interval,
+        ", the spec asks for ", problem.settings.interval_controls, " (solve without resume)"));
+  }
   return absl::OkStatus();
 }
 

@@ -491,21 +491,26 @@ int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
   const Grid& grid = problem->grid;
   std::printf("%s kernel, bounds %s, delta %.4g s%s\n", outer ? "outer" : "inner",
               g.bounds.source.c_str(), g.delta, fixed > 0 ? " (fixed)" : " (preset)");
-  std::printf("%-10s %10s %10s %12s %12s %10s %8s\n", "axis", "h", "M", "sum L h/2", "sum L M/2",
-              outer ? "rho/h" : "e/h", "motion");
+  std::printf("%-10s %10s %10s %12s %12s %10s %10s %8s\n", "axis", "h", "M", "sum L h/2",
+              "sum L M/2", outer ? "rho/h" : "e/h", "excess/h", "motion");
   for (int i = 0; i < grid.dims(); ++i) {
     double lh = 0, lm = 0;
     for (int j = 0; j < grid.dims(); ++j) {
       lh += g.bounds.bounds.state[i][j] * grid.spacing(j) / 2;
       lm += g.bounds.bounds.state[i][j] * g.bounds.bounds.speed[j] / 2;
     }
-    std::printf("%-10s %10.4g %10.4g %12.4g %12.4g %10.3f %8.3f\n", grid.axis(i).name.c_str(),
-                grid.spacing(i), g.bounds.bounds.speed[i], lh, lm, g.margin[i] / grid.spacing(i),
+    // An interval control's own half-width is no excess: the window about its midpoint's
+    // landing is the landing segment (solver.interval_controls).
+    const double interval = outer ? g.interval[i] * g.delta : 0.0;
+    std::printf("%-10s %10.4g %10.4g %12.4g %12.4g %10.3f %10.3f %8.3f\n",
+                grid.axis(i).name.c_str(), grid.spacing(i), g.bounds.bounds.speed[i], lh, lm,
+                g.margin[i] / grid.spacing(i), (g.margin[i] - interval) / grid.spacing(i),
                 g.bounds.bounds.speed[i] * g.delta / grid.spacing(i));
   }
   std::printf(
-      "(units: the axis' per second; margin and motion = M delta / h in cells; a node "
-      "whose motion is under its window on every axis cannot leave an outer kernel)\n");
+      "(units: the axis' per second; margin, excess (the margin less an interval control's "
+      "own half-width) and motion = M delta / h in cells; a node whose motion is under its "
+      "window on every axis cannot leave an outer kernel)\n");
   return 0;
 }
 

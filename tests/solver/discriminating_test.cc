@@ -333,5 +333,50 @@ TEST(DiscriminatingTest, OnlyTheFixedPointKeepsTheClaim) {
   EXPECT_EQ(k.stats.soundness, Soundness::kNone);
 }
 
+// Issue 25, D3: with a fixed candidate set OUTER's quantisation term never shrinks (vertex
+// controls: 97.88 / 95.60 / 95.10 / 94.75 % viable at 101 / 401 / 801 / 1601 nodes, toward a
+// floor of 94.4 %; the exact kernel is 83.3 %). The interval control has no such floor: it
+// stays outer and its excess falls under refinement, below the 21 candidates' at 401 nodes.
+TEST(DiscriminatingTest, IntervalControlsStayOuterAndTighten) {
+  auto interval = [](int nodes) {
+    std::string json = DoubleIntegrator(nodes, "OUTER", 2);
+    json.replace(json.find(R"("algorithm": "OUTER")"), 20,
+                 R"("algorithm": "OUTER", "interval_controls": true)");
+    return json;
+  };
+  const Kernel coarse = MustSolve(MustBuild(interval(101)));
+  const Kernel fine = MustSolve(MustBuild(interval(401)));
+  const Kernel candidates = MustSolve(MustBuild(DoubleIntegrator(401, "OUTER", 21)));
+  for (const Kernel* k : {&coarse, &fine}) {
+    EXPECT_EQ(k->stats.soundness, Soundness::kOuter);
+    EXPECT_EQ(k->stats.stop_reason, StopReason::kFixedPoint);
+    EXPECT_NE(k->stats.description.find("interval controls [u]"), std::string::npos)
+        << k->stats.description;
+    EXPECT_EQ(Classify(*k).missed, 0) << "exact kernel nodes the outer kernel misses";
+  }
+  const double excess_coarse = Classify(coarse).outside_exact / double(coarse.grid.size());
+  const double excess_fine = Classify(fine).outside_exact / double(fine.grid.size());
+  const double excess_candidates =
+      Classify(candidates).outside_exact / double(candidates.grid.size());
+  EXPECT_LT(excess_fine, 0.8 * excess_coarse);
+  EXPECT_LT(excess_fine, excess_candidates);
+
+  // Only OUTER takes them, and a resume keeps the choice.
+  std::string upwind = DoubleIntegrator(21, "UPWIND");
+  upwind.replace(upwind.find(R"("algorithm": "UPWIND")"), 21,
+                 R"("algorithm": "UPWIND", "interval_controls": true)");
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(upwind);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<Problem> refused = BuildProblem(*spec, testing::ExampleModels());
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("solver.interval_controls"), std::string::npos)
+      << refused.status();
+  const Problem plain = MustBuild(DoubleIntegrator(101, "OUTER", 2));
+  absl::StatusOr<Kernel> resumed = Solve(plain, {}, &coarse);
+  ASSERT_FALSE(resumed.ok());
+  EXPECT_NE(resumed.status().message().find("interval_controls"), std::string::npos)
+      << resumed.status();
+}
+
 }  // namespace
 }  // namespace viab
