@@ -200,6 +200,14 @@ class ClientImpl : public ViabClient {
     return response;
   }
 
+  absl::StatusOr<v1::RolloutResponse> Rollout(const v1::RolloutRequest& request) override {
+    v1::RolloutResponse response;
+    auto ctx = Context(true);
+    grpc::Status s = kernels_->Rollout(ctx.get(), request, &response);
+    if (!s.ok()) return FromGrpc(s);
+    return response;
+  }
+
   absl::StatusOr<uint64_t> Download(
       const std::string& kernel, const std::string& path,
       const std::function<void(uint64_t, uint64_t)>& on_chunk) override {

@@ -97,6 +97,9 @@ class ViabClient {
                                                      const std::string& x_axis,
                                                      const std::string& y_axis,
                                                      const std::map<std::string, double>& at) = 0;
+  // Flies the kernel's model from request.start() (KernelService/Rollout; its limits are in
+  // kernel_service.proto).
+  virtual absl::StatusOr<v1::RolloutResponse> Rollout(const v1::RolloutRequest& request) = 0;
   // Writes the kernel file to `path` (atomically: a temporary file, then rename); returns the
   // bytes written. on_chunk(received, total) after every chunk.
   virtual absl::StatusOr<uint64_t> Download(

@@ -141,6 +141,21 @@ void PrintInfo(const v1::KernelInfo& k) {
   }
   std::printf("kernel     %.3f%% of the grid, V in [%.4g, %.4g], %.2f s wall\n",
               100 * s.kernel_fraction(), k.value_min(), k.value_max(), s.wall_seconds());
+  if (k.has_verification()) {
+    const v1::Verification& v = k.verification();
+    std::printf("verify     %llu viable + %llu non-viable starts, %g s, tau %.4g s, seed %llu\n",
+                static_cast<unsigned long long>(v.samples()),
+                static_cast<unsigned long long>(v.samples()), v.horizon_s(), v.tau_s(),
+                static_cast<unsigned long long>(v.seed()));
+    for (const v1::VerifyCase& c : v.cases()) {
+      std::printf("  %-10s %-11s leak %llu of %llu (upper95 %.3f%%), driven out %llu of %llu\n",
+                  c.policy().c_str(), c.wind().c_str(), static_cast<unsigned long long>(c.leaks()),
+                  static_cast<unsigned long long>(c.viable_starts()), 100 * c.leak_upper95(),
+                  static_cast<unsigned long long>(c.tightness_driven_out()),
+                  static_cast<unsigned long long>(c.nonviable_starts()));
+    }
+    if (!v.note().empty()) std::printf("  (%s)\n", v.note().c_str());
+  }
 }
 
 // One line, redrawn in place on a terminal; one plain line per update otherwise (a log).
@@ -216,12 +231,16 @@ struct CliOptions {
   std::vector<double> nominal, extra_disturbance;
   bool overriding = false;
   bool least_energy_change = false, lookahead_extra_only = false;
+  // rollout's flight.
+  double horizon = 10, max_step = 0, mean_hold = 0;
+  std::string wind = "adversary";
+  uint64_t vertex = 0, seed = 1;
 };
 
 // The subcommands, kept to ask which one was parsed.
 struct Subcommands {
   CLI::App *health, *kernels, *info, *del, *value, *feedback, *slice, *download, *solve, *jobs,
-      *job, *watch, *cancel;
+      *job, *watch, *cancel, *rollout;
 };
 
 // The flags before the subcommand: how to reach the server, and the output form.
@@ -247,7 +266,8 @@ void DeclareFeedbackFlags(CLI::App& feedback, CliOptions& o) {
   feedback.add_option("--tau", o.tau, "extrapolation step, s")->capture_default_str();
   feedback
       .add_option("--rule", o.rule,
-                  "plain (eqs. 12/13) | lookahead (ties by a look-ahead) | safety-filter")
+                  "plain (eqs. 12/13) | lookahead (ties by a look-ahead) | safety-filter | "
+                  "certified (INNER kernels: INNER's strategy)")
       ->capture_default_str();
   feedback.add_option("--lookahead", o.lookahead, "look-ahead, s (lookahead, safety-filter)");
   feedback.add_option("--screen-tolerance", o.screen_tolerance,
@@ -295,6 +315,18 @@ Subcommands DeclareCli(CLI::App& app, CliOptions& o) {
   cmd.slice->add_option("--png", o.out, "PNG file")->required();
   cmd.download = AddSubcommandOn(app, "download", "fetch the kernel file", "name", o.name);
   cmd.download->add_option("-o,--output", o.out, "file to write")->required();
+  cmd.rollout = app.add_subcommand(
+      "rollout", "fly the kernel's model from a state under a policy against a wind");
+  DeclareFeedbackFlags(*cmd.rollout, o);
+  cmd.rollout->add_option("--horizon", o.horizon, "seconds flown")->capture_default_str();
+  cmd.rollout
+      ->add_option("--wind", o.wind,
+                   "adversary (eq. 13) | vertex (--vertex held) | random (Exp holds) | none")
+      ->capture_default_str();
+  cmd.rollout->add_option("--vertex", o.vertex, "vertex: the disturbance candidate combination");
+  cmd.rollout->add_option("--seed", o.seed, "random: the seed")->capture_default_str();
+  cmd.rollout->add_option("--mean-hold", o.mean_hold, "random: mean hold, s (0: 1 s)");
+  cmd.rollout->add_option("--max-step", o.max_step, "RK4 step at most, s (0: 0.01 s)");
   cmd.solve = app.add_subcommand("solve", "submit a problem spec (token)");
   cmd.solve->add_option("spec", o.spec_path, "problem spec (JSON)")->required();
   cmd.solve->add_option("--name", o.job_name, "kernel name in the store (default job-ID)");
@@ -358,8 +390,8 @@ absl::StatusOr<FeedbackQuery> FeedbackQueryFromFlags(const CliOptions& o,
   v1::FeedbackRule parsed_rule;
   if (!v1::FeedbackRule_Parse(rule_name, &parsed_rule) ||
       parsed_rule == v1::FEEDBACK_RULE_UNSPECIFIED) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--rule '", o.rule, "': expected plain, lookahead or safety-filter"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--rule '", o.rule, "': expected plain, lookahead, safety-filter or certified"));
   }
   if (parsed_rule != v1::PLAIN || !o.nominal.empty() || !o.extra_disturbance.empty()) {
     v1::FeedbackPolicy policy;
@@ -429,6 +461,65 @@ absl::StatusOr<int> RunStateQuery(ViabClient& c, const Subcommands& cmd, const C
   ASSIGN_OR_RETURN(FeedbackQuery q, FeedbackQueryFromFlags(o, x));
   ASSIGN_OR_RETURN(std::vector<FeedbackAnswer> r, c.Feedback(o.name, {q}));
   PrintFeedback(k, o, q, r[0]);
+  return 0;
+}
+
+// rollout: the flight as a table, one row per decision (time, state, command, wind, V), each
+// column named by the kernel's axis, control or disturbance and its unit.
+absl::StatusOr<int> RunRollout(ViabClient& c, const CliOptions& o) {
+  ASSIGN_OR_RETURN(v1::KernelInfo k, c.GetKernel(o.name));
+  ASSIGN_OR_RETURN(std::vector<double> x, StateFromAt(k, o.at));
+  ASSIGN_OR_RETURN(FeedbackQuery q, FeedbackQueryFromFlags(o, x));
+  v1::RolloutRequest request;
+  request.set_kernel(o.name);
+  request.mutable_start()->mutable_x()->Add(x.begin(), x.end());
+  request.set_horizon_s(o.horizon);
+  request.set_tau_s(o.tau);
+  if (q.policy) *request.mutable_policy() = *q.policy;
+  const std::map<std::string, v1::WindStrategy> winds = {{"adversary", v1::WIND_ADVERSARY},
+                                                         {"vertex", v1::WIND_HELD_VERTEX},
+                                                         {"random", v1::WIND_RANDOM_VERTICES},
+                                                         {"none", v1::WIND_NONE}};
+  auto wind = winds.find(o.wind);
+  if (wind == winds.end()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--wind '", o.wind, "': expected adversary, vertex, random or none"));
+  }
+  request.set_wind(wind->second);
+  request.set_vertex(o.vertex);
+  request.set_seed(o.seed);
+  request.set_mean_hold_s(o.mean_hold);
+  request.set_max_step_s(o.max_step);
+  ASSIGN_OR_RETURN(v1::RolloutResponse r, c.Rollout(request));
+  if (g_json) {
+    std::printf("%s\n", ToJson(r).c_str());
+    return 0;
+  }
+  std::string header = "t [s]";
+  for (const v1::AxisInfo& a : r.axes())
+    absl::StrAppend(&header, "\t", a.name(), " [", a.unit(), "]");
+  for (const v1::CandidateValues& u : r.controls()) {
+    absl::StrAppend(&header, "\t", u.name(), " [", u.unit(), "]");
+  }
+  for (const v1::CandidateValues& v : r.disturbances()) {
+    absl::StrAppend(&header, "\t", v.name(), " [", v.unit(), "]");
+  }
+  std::printf("%s\tV\n", header.c_str());
+  for (const v1::RolloutSample& s : r.samples()) {
+    std::string line = absl::StrFormat("%.4f", s.time_s());
+    for (double v : s.state()) absl::StrAppend(&line, absl::StrFormat("\t%.6g", v));
+    for (double v : s.command()) absl::StrAppend(&line, absl::StrFormat("\t%.6g", v));
+    for (double v : s.wind()) absl::StrAppend(&line, absl::StrFormat("\t%.6g", v));
+    std::printf("%s\t%.6g\n", line.c_str(), s.value());
+  }
+  if (r.left_box()) {
+    std::printf("left the box through %s %s at %.3f s (%llu decisions of %.4g s)\n",
+                r.exit_axis().c_str(), r.exit_side().c_str(), r.exit_time_s(),
+                static_cast<unsigned long long>(r.decisions()), r.tau_s());
+  } else {
+    std::printf("inside the box for %g s (%llu decisions of %.4g s)\n", r.horizon_s(),
+                static_cast<unsigned long long>(r.decisions()), r.tau_s());
+  }
   return 0;
 }
 
@@ -529,6 +620,7 @@ absl::StatusOr<int> RunCommand(const Subcommands& cmd, const CliOptions& o) {
   }
   if (cmd.value->parsed() || cmd.feedback->parsed()) return RunStateQuery(c, cmd, o);
   if (cmd.slice->parsed()) return RunSlice(c, o);
+  if (cmd.rollout->parsed()) return RunRollout(c, o);
   if (cmd.download->parsed()) return RunDownload(c, o);
   if (cmd.solve->parsed() || cmd.jobs->parsed() || cmd.job->parsed() || cmd.watch->parsed() ||
       cmd.cancel->parsed()) {

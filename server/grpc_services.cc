@@ -53,6 +53,10 @@ grpc::Status GrpcKernelService::GetSlice(grpc::ServerContext* c, const v1::GetSl
                                          v1::SliceResponse* response) {
   return impl_->GetSlice(GrpcCall(c), request, response);
 }
+grpc::Status GrpcKernelService::Rollout(grpc::ServerContext* c, const v1::RolloutRequest* request,
+                                        v1::RolloutResponse* response) {
+  return impl_->Rollout(GrpcCall(c), request, response);
+}
 grpc::Status GrpcKernelService::Download(grpc::ServerContext* c, const v1::DownloadRequest* request,
                                          grpc::ServerWriter<v1::DownloadChunk>* writer) {
   return impl_->Download(GrpcCall(c), request, WriteTo<v1::DownloadChunk>(writer));

@@ -49,6 +49,8 @@ class GrpcKernelService final : public v1::KernelService::Service {
                         v1::SliceResponse*) override;
   grpc::Status Download(grpc::ServerContext*, const v1::DownloadRequest*,
                         grpc::ServerWriter<v1::DownloadChunk>*) override;
+  grpc::Status Rollout(grpc::ServerContext*, const v1::RolloutRequest*,
+                       v1::RolloutResponse*) override;
 
  private:
   KernelServiceImpl* const impl_;

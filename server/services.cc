@@ -13,6 +13,7 @@
 #include "server/sealed_file.h"
 #include "solver/feedback.h"
 #include "solver/problem.h"
+#include "solver/rollout.h"
 #include "solver/slice.h"
 
 namespace viab::server {
@@ -225,6 +226,140 @@ grpc::Status KernelServiceImpl::GetKernel(const Call&, const v1::GetKernelReques
   info->set_file_bytes(l.file_bytes);
   info->set_value_min(l.value_min);
   info->set_value_max(l.value_max);
+  if (const Verification& v = k.stats.verification; v.present) {
+    v1::Verification* out = info->mutable_verification();
+    out->set_samples(static_cast<uint64_t>(v.samples));
+    out->set_horizon_s(v.horizon);
+    out->set_seed(v.seed);
+    out->set_tau_s(v.tau);
+    out->set_max_step_s(v.max_step);
+    out->set_wall_seconds(v.wall_seconds);
+    out->set_threads(static_cast<uint32_t>(v.threads));
+    out->set_note(v.note);
+    for (const VerifyCase& c : v.cases) {
+      v1::VerifyCase* o = out->add_cases();
+      o->set_policy(c.policy);
+      o->set_wind(c.wind);
+      o->set_viable_starts(static_cast<uint64_t>(c.viable_starts));
+      o->set_leaks(static_cast<uint64_t>(c.leaks));
+      o->set_leak_upper95(c.leak_upper95);
+      o->set_first_leak_s(c.first_leak_s);
+      o->set_nonviable_starts(static_cast<uint64_t>(c.nonviable_starts));
+      o->set_tightness_driven_out(static_cast<uint64_t>(c.driven_out));
+    }
+  }
+  return grpc::Status::OK;
+}
+
+namespace {
+// Rollout's bounds on one call's work (kernel_service.proto, RolloutRequest).
+constexpr double kMaxRolloutHorizon = 3600;  // s
+constexpr double kMaxRolloutDecisions = 20000;
+constexpr int64_t kMaxRolloutSteps = 200000;
+}  // namespace
+
+grpc::Status KernelServiceImpl::Rollout(const Call& call, const v1::RolloutRequest* request,
+                                        v1::RolloutResponse* response) {
+  absl::StatusOr<std::shared_ptr<const LoadedKernel>> lk =
+      Lookup(*store_, request->kernel(), "kernel");
+  if (!lk.ok()) return ToGrpc(lk.status());
+  const LoadedKernel& l = **lk;
+  const Kernel& k = l.kernel;
+  const int dims = k.grid.dims();
+  if (absl::Status s = CheckState(request->start(), dims, "start", request->kernel()); !s.ok()) {
+    return ToGrpc(s);
+  }
+  auto invalid = [](const std::string& m) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, m);
+  };
+  const double horizon = request->horizon_s();
+  if (!(horizon > 0) || !(horizon <= kMaxRolloutHorizon)) {
+    return invalid(
+        absl::StrCat("horizon_s: must be in (0, ", kMaxRolloutHorizon, "] s, got ", horizon));
+  }
+  RolloutOptions o;
+  if (request->has_policy()) {
+    absl::StatusOr<FeedbackPolicy> p = FeedbackPolicyFromProto(request->policy());
+    if (!p.ok()) return ToGrpc(p.status());
+    o.policy = *std::move(p);
+  }
+  o.horizon = horizon;
+  o.tau = request->tau_s();
+  const double tau = DecisionInterval(k, o.policy, o.tau);
+  if (!(tau > 0) || !std::isfinite(tau)) {
+    return invalid(absl::StrCat("tau_s: must be a finite number > 0 (s), got ", tau));
+  }
+  if (horizon / tau > kMaxRolloutDecisions) {
+    return invalid(absl::StrCat("horizon_s / tau_s: ", horizon / tau, " decisions, at most ",
+                                kMaxRolloutDecisions));
+  }
+  const double max_step = request->max_step_s() == 0 ? 0.01 : request->max_step_s();
+  if (!(max_step > 0) || !std::isfinite(max_step)) {
+    return invalid(absl::StrCat("max_step_s: must be > 0 (s), got ", request->max_step_s()));
+  }
+  o.max_step = max_step;
+  o.max_steps = kMaxRolloutSteps;
+  switch (request->wind()) {
+    case v1::WIND_STRATEGY_UNSPECIFIED:
+    case v1::WIND_ADVERSARY:
+      o.wind.kind = WindKind::kAdversary;
+      break;
+    case v1::WIND_HELD_VERTEX:
+      o.wind.kind = WindKind::kHeldVertex;
+      break;
+    case v1::WIND_RANDOM_VERTICES:
+      o.wind.kind = WindKind::kRandomVertices;
+      break;
+    case v1::WIND_NONE:
+      o.wind.kind = WindKind::kNone;
+      break;
+    default:
+      return invalid(absl::StrCat("wind: unknown value ", static_cast<int>(request->wind())));
+  }
+  if (o.wind.kind == WindKind::kHeldVertex &&
+      request->vertex() >= static_cast<uint64_t>(k.disturbances.size())) {
+    return invalid(
+        absl::StrCat("vertex: must be below ", k.disturbances.size(), ", got ", request->vertex()));
+  }
+  o.wind.vertex = static_cast<int64_t>(request->vertex());
+  o.wind.seed = request->seed();
+  o.wind.mean_hold = request->mean_hold_s() == 0 ? 1.0 : request->mean_hold_s();
+  o.cancelled = [&call] { return call.IsCancelled(); };
+  absl::StatusOr<viab::Rollout> r = Fly(k, *l.model, request->start().x(), o);
+  if (!r.ok()) {
+    if (r.status().code() == absl::StatusCode::kCancelled) return Stopped(call);
+    return ToGrpc(r.status());
+  }
+  response->set_kernel(l.name);
+  for (const GridAxis& a : k.grid.axes()) {
+    v1::AxisInfo* ai = response->add_axes();
+    ai->set_name(a.name);
+    ai->set_unit(a.unit);
+    ai->set_lower(a.lower);
+    ai->set_upper(a.upper);
+    ai->set_nodes(a.nodes);
+    ai->set_boundary(BoundaryToProto(a.boundary));
+  }
+  FillCandidates(k.control_variables, k.controls, response->mutable_controls());
+  FillCandidates(k.disturbance_variables, k.disturbances, response->mutable_disturbances());
+  response->set_tau_s(r->tau);
+  response->set_horizon_s(horizon);
+  for (const RolloutSample& x : r->samples) {
+    v1::RolloutSample* out = response->add_samples();
+    out->set_time_s(x.time);
+    out->mutable_state()->Add(x.state.begin(), x.state.end());
+    out->mutable_command()->Add(x.command.begin(), x.command.end());
+    out->mutable_wind()->Add(x.wind.begin(), x.wind.end());
+    out->set_value(x.value);
+  }
+  response->set_left_box(r->exit.left);
+  if (r->exit.left) {
+    response->set_exit_axis(k.grid.axis(r->exit.axis).name);
+    response->set_exit_side(r->exit.upper ? "upper" : "lower");
+    response->set_exit_time_s(r->exit.time);
+  }
+  response->set_decisions(static_cast<uint64_t>(r->decisions));
+  response->set_rk4_steps(static_cast<uint64_t>(r->steps));
   return grpc::Status::OK;
 }
 

@@ -84,6 +84,8 @@ class KernelServiceImpl {
   grpc::Status GetSlice(const Call&, const v1::GetSliceRequest*, v1::SliceResponse*);
   grpc::Status Download(const Call&, const v1::DownloadRequest*,
                         const Writer<v1::DownloadChunk>& write);
+  // Flies the kernel's model (solver/rollout.h); the limits are RolloutRequest's.
+  grpc::Status Rollout(const Call&, const v1::RolloutRequest*, v1::RolloutResponse*);
 
  private:
   absl::Status DoFeedback(const Call& call, const v1::FeedbackRequest& request,

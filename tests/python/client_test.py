@@ -277,6 +277,38 @@ class PythonClient(unittest.TestCase):
         self.assertTrue(math.isfinite(m.lookahead_max))
         self.assertIn(m.v[0], (-0.5, 0.5))  # eq. (13) answers one of the game's own
 
+    # --- Rollout ---
+
+    def test_rollout_flies_the_model_and_names_its_columns(self):
+        r = self.client.rollout("di", [0.2, -0.1], 2.0, 0.2, wind="vertex", vertex=1,
+                                max_step_s=0.05)
+        self.assertEqual((r.axes, r.units), (["x", "y"], ["m", "m/s"]))
+        self.assertEqual((r.controls, r.disturbances), (["u"], ["v"]))
+        self.assertEqual(len(r.times), 11)  # 10 decisions and the end
+        self.assertEqual((r.decisions, r.rk4_steps, r.tau_s), (10, 40, 0.2))
+        self.assertFalse(r.left_box)
+        self.assertEqual(r.states[0], [0.2, -0.1])
+        for k in range(10):
+            self.assertEqual(r.winds[k], [0.5])
+            dt, acc = r.times[k + 1] - r.times[k], r.commands[k][0] + r.winds[k][0]
+            x, y = r.states[k]
+            # RK4 is exact for a constant acceleration.
+            self.assertAlmostEqual(r.states[k + 1][0], x + y * dt + acc * dt * dt / 2, delta=1e-12)
+            self.assertAlmostEqual(r.states[k + 1][1], y + acc * dt, delta=1e-12)
+        np.testing.assert_allclose(r.values, self.client.value("di", r.states), atol=1e-12)
+        out = self.client.rollout("di", [0.9, 0.9], 2.0, 0.1)
+        self.assertTrue(out.left_box)
+        self.assertEqual((out.exit_axis, out.exit_side), ("x", "upper"))
+        self.assertGreater(out.exit_time_s, 0.1)
+        self.assertEqual(out.times[-1], out.exit_time_s)
+        bad = grpc.StatusCode.INVALID_ARGUMENT
+        self.assertError(bad, "horizon_s", self.client.rollout, "di", [0, 0], 1e6)
+        self.assertError(bad, "wind", self.client.rollout, "di", [0, 0], 1.0, wind="gale")
+        self.assertError(bad, "start", self.client.rollout, "di", [0, 0, 0], 1.0)
+        self.assertError(grpc.StatusCode.FAILED_PRECONDITION, "INNER", self.client.rollout, "di",
+                         [0, 0], 1.0, policy=viab.FeedbackPolicy("certified"))
+        self.assertEqual(self.client.health(), "SERVING")
+
     def test_feedback_stream_answers_a_bad_request_and_goes_on(self):
         good = [viab.FeedbackQuery([0.5, 0.2], tau=0.05), viab.FeedbackQuery([0, 0], tau=0.05)]
         bad = [viab.FeedbackQuery([0.5, 0.2], tau=-1)]

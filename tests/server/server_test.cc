@@ -19,6 +19,7 @@
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
 #include "solver/problem.h"
+#include "solver/rollout.h"
 #include "tests/server/server_process.h"
 #include "tests/solver/test_specs.h"
 #include "viab/v1/kernel_service.grpc.pb.h"
@@ -469,6 +470,152 @@ TEST_F(ServerApi, PicksUpFilesAddedToAndRemovedFromTheStore) {
   EXPECT_TRUE(wait_for(
       [] { return client_->GetKernel("copy").status().code() == absl::StatusCode::kNotFound; }));
   ExpectServing();
+}
+
+// Rollout flies the solver's own function (solver/rollout.h): the same samples as a local
+// flight, self-describing, bounded, and every bad input refused by name.
+TEST_F(ServerApi, RolloutFliesTheSolversFlightAndRefusesUnboundedWork) {
+  auto model = viab::testing::ExampleModels().Create("double_integrator", local_->parameters);
+  ASSERT_TRUE(model.ok());
+  v1::RolloutRequest request;
+  request.set_kernel("di");
+  request.mutable_start()->add_x(0.2);
+  request.mutable_start()->add_x(-0.1);
+  request.set_horizon_s(3);
+  request.set_tau_s(0.2);
+  request.set_max_step_s(0.05);
+  request.set_wind(v1::WIND_RANDOM_VERTICES);
+  request.set_seed(11);
+  absl::StatusOr<v1::RolloutResponse> r = client_->Rollout(request);
+  ASSERT_TRUE(r.ok()) << r.status();
+  RolloutOptions o;
+  o.horizon = 3;
+  o.tau = 0.2;
+  o.max_step = 0.05;
+  o.wind = {WindKind::kRandomVertices, 0, 1.0, 11};
+  absl::StatusOr<Rollout> local = Fly(*local_, **model, {0.2, -0.1}, o);
+  ASSERT_TRUE(local.ok()) << local.status();
+  ASSERT_EQ(r->samples_size(), static_cast<int>(local->samples.size()));
+  for (int i = 0; i < r->samples_size(); ++i) {
+    const v1::RolloutSample& a = r->samples(i);
+    const RolloutSample& b = local->samples[i];
+    EXPECT_EQ(a.time_s(), b.time);
+    EXPECT_EQ(std::vector<double>(a.state().begin(), a.state().end()), b.state);
+    EXPECT_EQ(std::vector<double>(a.command().begin(), a.command().end()), b.command);
+    EXPECT_EQ(std::vector<double>(a.wind().begin(), a.wind().end()), b.wind);
+    EXPECT_EQ(a.value(), b.value);
+  }
+  ASSERT_EQ(r->axes_size(), 2);
+  EXPECT_EQ(r->axes(1).name(), "y");
+  EXPECT_EQ(r->axes(1).unit(), "m/s");
+  EXPECT_EQ(r->axes(0).upper(), 1.0);
+  ASSERT_EQ(r->controls_size(), 1);
+  EXPECT_EQ(r->controls(0).name(), "u");
+  ASSERT_EQ(r->disturbances_size(), 1);
+  EXPECT_EQ(r->tau_s(), 0.2);
+  EXPECT_EQ(r->decisions(), 15u);
+  EXPECT_EQ(r->rk4_steps(), 60u);
+  EXPECT_FALSE(r->left_box());
+
+  // The adversary drives (0.9, 0.9) out through x's upper face.
+  v1::RolloutRequest out = request;
+  out.mutable_start()->set_x(0, 0.9);
+  out.mutable_start()->set_x(1, 0.9);
+  out.set_wind(v1::WIND_ADVERSARY);
+  r = client_->Rollout(out);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->left_box());
+  EXPECT_EQ(r->exit_axis(), "x");
+  EXPECT_EQ(r->exit_side(), "upper");
+  EXPECT_GT(r->exit_time_s(), 0.1);
+  EXPECT_LT(r->exit_time_s(), 0.2);
+  EXPECT_EQ(r->samples(r->samples_size() - 1).time_s(), r->exit_time_s());
+
+  struct Bad {
+    std::function<void(v1::RolloutRequest&)> edit;
+    absl::StatusCode code;
+    std::string field;
+  };
+  const std::vector<Bad> bad = {
+      {[](v1::RolloutRequest& q) { q.set_kernel("nope"); }, absl::StatusCode::kNotFound, "nope"},
+      {[](v1::RolloutRequest& q) { q.mutable_start()->add_x(0); },
+       absl::StatusCode::kInvalidArgument, "start"},
+      {[](v1::RolloutRequest& q) { q.mutable_start()->set_x(0, 2); },
+       absl::StatusCode::kInvalidArgument, "outside the box"},
+      {[](v1::RolloutRequest& q) { q.set_horizon_s(1e6); }, absl::StatusCode::kInvalidArgument,
+       "horizon_s"},
+      {[](v1::RolloutRequest& q) { q.set_horizon_s(-1); }, absl::StatusCode::kInvalidArgument,
+       "horizon_s"},
+      {[](v1::RolloutRequest& q) { q.set_tau_s(0); }, absl::StatusCode::kInvalidArgument, "tau_s"},
+      {[](v1::RolloutRequest& q) {
+         q.set_horizon_s(3600);
+         q.set_tau_s(1e-3);
+       },
+       absl::StatusCode::kInvalidArgument, "decisions"},
+      {[](v1::RolloutRequest& q) {
+         q.set_horizon_s(3600);
+         q.set_max_step_s(1e-4);
+       },
+       absl::StatusCode::kResourceExhausted, "RK4 steps"},
+      {[](v1::RolloutRequest& q) { q.set_max_step_s(-1); }, absl::StatusCode::kInvalidArgument,
+       "max_step_s"},
+      {[](v1::RolloutRequest& q) { q.set_wind(static_cast<v1::WindStrategy>(99)); },
+       absl::StatusCode::kInvalidArgument, "wind"},
+      {[](v1::RolloutRequest& q) {
+         q.set_wind(v1::WIND_HELD_VERTEX);
+         q.set_vertex(2);
+       },
+       absl::StatusCode::kInvalidArgument, "vertex"},
+      {[](v1::RolloutRequest& q) { q.mutable_policy()->set_rule(v1::CERTIFIED); },
+       absl::StatusCode::kFailedPrecondition, "INNER"},
+      {[](v1::RolloutRequest& q) { q.mutable_policy()->set_rule(v1::LOOKAHEAD); },
+       absl::StatusCode::kInvalidArgument, "policy"},
+  };
+  for (const Bad& b : bad) {
+    v1::RolloutRequest q = request;
+    b.edit(q);
+    absl::StatusOr<v1::RolloutResponse> e = client_->Rollout(q);
+    ASSERT_FALSE(e.ok()) << b.field;
+    EXPECT_EQ(e.status().code(), b.code) << e.status();
+    EXPECT_NE(e.status().message().find(b.field), std::string::npos) << e.status();
+  }
+  ExpectServing();
+}
+
+// A verified kernel file carries its figures to GetKernel.
+TEST_F(ServerApi, GetKernelShowsTheVerificationFigures) {
+  Kernel k = *local_;
+  k.stats.verification.present = true;
+  k.stats.verification.samples = 7;
+  k.stats.verification.horizon = 12;
+  k.stats.verification.note = "held vertices: all 2";
+  VerifyCase c;
+  c.policy = "plain";
+  c.wind = "adversary";
+  c.viable_starts = 7;
+  c.leaks = 1;
+  c.leak_upper95 = 0.5;
+  c.nonviable_starts = 7;
+  c.driven_out = 6;
+  k.stats.verification.cases = {c};
+  ASSERT_TRUE(WriteKernel(k, *store_ + "/verified.h5").ok());
+  absl::StatusOr<v1::KernelInfo> info;
+  for (int i = 0; i < 100; ++i) {
+    info = client_->GetKernel("verified");
+    if (info.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(info.ok()) << info.status();
+  ASSERT_TRUE(info->has_verification());
+  EXPECT_EQ(info->verification().samples(), 7u);
+  EXPECT_EQ(info->verification().horizon_s(), 12.0);
+  EXPECT_EQ(info->verification().note(), "held vertices: all 2");
+  ASSERT_EQ(info->verification().cases_size(), 1);
+  EXPECT_EQ(info->verification().cases(0).wind(), "adversary");
+  EXPECT_EQ(info->verification().cases(0).leaks(), 1u);
+  EXPECT_EQ(info->verification().cases(0).tightness_driven_out(), 6u);
+  EXPECT_FALSE(client_->GetKernel("di")->has_verification());
+  std::filesystem::remove(*store_ + "/verified.h5");
 }
 
 TEST_F(ServerApi, MutatingCallsNeedTheToken) {

@@ -67,6 +67,21 @@ ctl feedback di --at x=0.5 --at y=0.2 --tau 0.05 --rule lookahead --lookahead 0.
   || fail "feedback --rule lookahead"
 ctl --json feedback di --at x=0 --at y=0 --tau 0.05 --rule safety-filter --lookahead 0.5 \
   --nominal 1 | grep -q '"u": \[1\].*"overriding": false' || fail "feedback --rule safety-filter"
+# rollout: the kernel's model flown through the service, a table named by axis and unit.
+ctl rollout di --at x=0.2 --at y=-0.1 --horizon 2 --tau 0.2 --wind vertex --vertex 1 >"$work/out" \
+  || fail rollout
+head -1 "$work/out" | grep -q "^t \[s\].x \[m\].y \[m/s\].u \[m/s^2\].v \[m/s^2\].V$" \
+  || fail "rollout header: $(head -1 "$work/out")"
+[ "$(grep -c '^[0-9]' "$work/out")" = 11 ] || fail "rollout: 10 decisions and the end: $(cat "$work/out")"
+grep -q "inside the box for 2 s (10 decisions of 0.2 s)" "$work/out" || fail "rollout: $(tail -1 "$work/out")"
+ctl rollout di --at x=0.9 --at y=0.9 --horizon 2 --tau 0.1 | grep -q "left the box through x upper at 0.1" \
+  || fail "rollout: the adversary's exit"
+ctl --json rollout di --at x=0 --at y=0 --horizon 1 --wind random --seed 3 | grep -q '"rk4_steps":"100"' \
+  || fail "rollout --json"
+expect_error INVALID_ARGUMENT rollout di --at x=0 --at y=0 --wind gale
+expect_error INVALID_ARGUMENT rollout di --at x=0 --at y=0 --horizon 1e6
+grep -q "horizon_s" "$work/err" || fail "rollout: the horizon is named: $(cat "$work/err")"
+expect_error FAILED_PRECONDITION rollout di --at x=0 --at y=0 --rule certified
 expect_error INVALID_ARGUMENT feedback di --at x=0 --at y=0 --rule lookahead
 grep -q "policy.lookahead" "$work/err" || fail "the missing look-ahead is named: $(cat "$work/err")"
 expect_error INVALID_ARGUMENT feedback di --at x=0 --at y=0 --rule storm

@@ -22,6 +22,7 @@ from viab.client import (
     FeedbackAnswer,
     FeedbackPolicy,
     FeedbackQuery,
+    Rollout,
     Slice,
     StreamAnswer,
     ViabError,
@@ -36,7 +37,7 @@ from viab.v1 import kernel_service_pb2, problem_pb2, solve_service_pb2
 
 __all__ = [
     "CANCELLED", "DEFAULT_TARGET", "DEFAULT_TIMEOUT", "FAILED", "QUEUED", "RUNNING", "SUCCEEDED",
-    "Client", "FeedbackAnswer", "FeedbackPolicy", "FeedbackQuery", "Slice", "StreamAnswer",
+    "Client", "FeedbackAnswer", "FeedbackPolicy", "FeedbackQuery", "Rollout", "Slice", "StreamAnswer",
     "ViabError",
     "is_final", "job_state_name", "load_spec", "parse_spec", "to_dict", "verify_kernel_file",
     "kernel_service_pb2", "problem_pb2", "solve_service_pb2",

@@ -89,14 +89,16 @@ def _data_loss(message: str) -> ViabError:
 
 # --- feedback -----------------------------------------------------------------------------------
 
-_RULES = {"PLAIN": ppb.PLAIN, "LOOKAHEAD": ppb.LOOKAHEAD, "SAFETY_FILTER": ppb.SAFETY_FILTER}
+_RULES = {"PLAIN": ppb.PLAIN, "LOOKAHEAD": ppb.LOOKAHEAD, "SAFETY_FILTER": ppb.SAFETY_FILTER,
+          "CERTIFIED": ppb.CERTIFIED}
 
 
 @dataclasses.dataclass
 class FeedbackPolicy:
     """How eqs. (12)/(13)'s ties are decided, and the safety filter (viab.v1.FeedbackPolicy).
 
-    ``rule`` is ``"plain"``, ``"lookahead"`` or ``"safety-filter"`` (viabctl's ``--rule``; the
+    ``rule`` is ``"plain"``, ``"lookahead"``, ``"safety-filter"`` or ``"certified"`` (INNER
+    kernels: INNER's own strategy, held for the kernel's delta) (viabctl's ``--rule``; the
     enum names ``"SAFETY_FILTER"`` etc. are accepted too). The server checks the rest and names
     the field at fault (``queries[i].policy.lookahead_s``, ...).
     """
@@ -127,7 +129,8 @@ class FeedbackPolicy:
     def to_proto(self) -> ppb.FeedbackPolicy:
         name = str(self.rule).upper().replace("-", "_")
         if name not in _RULES:
-            raise _invalid(f"policy.rule '{self.rule}': expected plain, lookahead or safety-filter")
+            raise _invalid(f"policy.rule '{self.rule}': expected plain, lookahead, safety-filter "
+                           "or certified")
         p = ppb.FeedbackPolicy(
             rule=_RULES[name],
             lookahead_s=float(self.lookahead_s),
@@ -212,6 +215,50 @@ class StreamAnswer:
     tag: int
     answers: Optional[List[FeedbackAnswer]]
     error: Optional["ViabError"]
+
+
+# --- rollouts -----------------------------------------------------------------------------------
+
+_WINDS = {"adversary": kpb.WIND_ADVERSARY, "vertex": kpb.WIND_HELD_VERTEX,
+          "random": kpb.WIND_RANDOM_VERTICES, "none": kpb.WIND_NONE}
+
+
+@dataclasses.dataclass(frozen=True)
+class Rollout:
+    """A flight of the kernel's model (viab.v1.RolloutResponse), one row per decision and the
+    last state; every column named by the kernel's axis, control or disturbance."""
+
+    #: The state axes' names and units, the controls' and the disturbances' names and units.
+    axes: List[str]
+    units: List[str]
+    controls: List[str]
+    disturbances: List[str]
+    #: s, one per decision, then the end (the horizon, or where the box was left).
+    times: List[float]
+    #: states[k][i], commands[k][j], winds[k][l], values[k] (V) at times[k].
+    states: List[List[float]]
+    commands: List[List[float]]
+    winds: List[List[float]]
+    values: List[float]
+    #: The decision interval flown (the kernel's delta for the certified rule).
+    tau_s: float
+    #: Whether, where (axis, "lower" / "upper") and when the state left the box.
+    left_box: bool
+    exit_axis: str
+    exit_side: str
+    exit_time_s: float
+    decisions: int
+    rk4_steps: int
+
+    @staticmethod
+    def from_proto(r: kpb.RolloutResponse) -> "Rollout":
+        s = r.samples
+        return Rollout([a.name for a in r.axes], [a.unit for a in r.axes],
+                       [c.name for c in r.controls], [d.name for d in r.disturbances],
+                       [x.time_s for x in s], [list(x.state) for x in s],
+                       [list(x.command) for x in s], [list(x.wind) for x in s],
+                       [x.value for x in s], r.tau_s, r.left_box, r.exit_axis, r.exit_side,
+                       r.exit_time_s, int(r.decisions), int(r.rk4_steps))
 
 
 # --- slices -------------------------------------------------------------------------------------
@@ -461,6 +508,27 @@ class Client:
             raise _from_rpc(e) from None
         finally:
             call.cancel()
+
+    def rollout(self, kernel: str, start: StateLike, horizon_s: float, tau_s: float = 0.1, *,
+                policy: Optional[FeedbackPolicy] = None, wind: str = "adversary",
+                vertex: int = 0, seed: int = 1, mean_hold_s: float = 0.0,
+                max_step_s: float = 0.0) -> Rollout:
+        """Flies the kernel's model from ``start`` for ``horizon_s`` (KernelService/Rollout):
+        a decision every ``tau_s`` under ``policy`` (None: plain eq. 12), against ``wind``:
+        ``"adversary"`` (eq. 13), ``"vertex"`` (candidate combination ``vertex`` held),
+        ``"random"`` (combinations switching after Exp(``mean_hold_s``, 0: 1 s) holds, seeded)
+        or ``"none"``. RK4 steps of at most ``max_step_s`` (0: 0.01 s). The server's limits
+        (kernel_service.proto) bound the horizon, the decisions and the steps."""
+        if wind not in _WINDS:
+            raise _invalid(f"wind '{wind}': expected adversary, vertex, random or none")
+        request = kpb.RolloutRequest(
+            kernel=kernel, start=kpb.State(x=[float(v) for v in start]),
+            horizon_s=float(horizon_s), tau_s=float(tau_s), wind=_WINDS[wind],
+            vertex=int(vertex), seed=int(seed), mean_hold_s=float(mean_hold_s),
+            max_step_s=float(max_step_s))
+        if policy is not None:
+            request.policy.CopyFrom(policy.to_proto())
+        return Rollout.from_proto(self._unary(self._kernels.Rollout, request))
 
     def get_slice(self, kernel: str, x_axis: str, y_axis: str,
                   at: Optional[Mapping[str, Number]] = None) -> Slice:
