@@ -49,6 +49,8 @@ struct Verification {
   std::string note;  // how the vertices were chosen, what was left out
   std::vector<VerifyCase> cases;
   std::vector<VerifyLeak> leaks;  // at most kMaxStoredLeaks per case
+  // The work (printed, not stored): flights, decisions (feedback evaluations) and RK4 steps.
+  int64_t flights = 0, decisions = 0, steps = 0;
 };
 
 struct SolveStats {

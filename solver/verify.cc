@@ -131,7 +131,7 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
   std::vector<double> exit_time(jobs, -1);
   std::vector<int> exit_axis(jobs, -1);
   std::vector<char> exit_upper(jobs, 0);
-  std::atomic<int64_t> done{0};
+  std::atomic<int64_t> done{0}, decisions{0}, steps{0};
   std::atomic<bool> failed{false};
   absl::Status error;
   const int n = kernel.grid.dims();
@@ -157,6 +157,8 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
       if (!failed.exchange(true)) error = r.status();
       continue;
     }
+    decisions += r->decisions;
+    steps += r->steps;
     if (r->exit.left) {
       exit_time[job] = r->exit.time;
       exit_axis[job] = r->exit.axis;
@@ -169,6 +171,9 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
     }
   }
   if (failed.load()) return error;
+  v.flights = jobs;
+  v.decisions = decisions.load();
+  v.steps = steps.load();
 
   std::vector<double> x(n);
   for (int64_t job = 0; job < jobs; ++job) {

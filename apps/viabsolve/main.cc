@@ -64,12 +64,13 @@ std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h
 void PrintVerification(const Kernel& k, std::FILE* out) {
   const Verification& v = k.stats.verification;
   if (!v.present) return;
+  const int64_t viable = v.cases.empty() ? 0 : v.cases[0].viable_starts;
+  const int64_t nonviable = v.cases.empty() ? 0 : v.cases[0].nonviable_starts;
   std::fprintf(out,
                "verify     %lld viable + %lld non-viable starts (with replacement), %g s, "
                "tau %.4g s, RK4 <= %.4g s, seed %llu, %.1f s on %d threads\n",
-               static_cast<long long>(v.samples), static_cast<long long>(v.samples), v.horizon,
-               v.tau, v.max_step, static_cast<unsigned long long>(v.seed), v.wall_seconds,
-               v.threads);
+               static_cast<long long>(viable), static_cast<long long>(nonviable), v.horizon, v.tau,
+               v.max_step, static_cast<unsigned long long>(v.seed), v.wall_seconds, v.threads);
   std::fprintf(out, "  %-10s %-11s %8s %7s %8s %9s %11s %10s %18s\n", "policy", "wind", "viable",
                "leaks", "leak", "upper95", "first leak", "non-viable", "driven out");
   for (const VerifyCase& c : v.cases) {
@@ -346,6 +347,11 @@ int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegi
   shown.stats.verification = k->stats.verification;
   PrintVerification(shown, stdout);
   const Verification& r = k->stats.verification;
+  if (r.decisions > 0) {
+    std::printf("  work: %lld flights, %lld decisions, %lld RK4 steps; %.1f us per decision\n",
+                static_cast<long long>(r.flights), static_cast<long long>(r.decisions),
+                static_cast<long long>(r.steps), 1e6 * r.wall_seconds * r.threads / r.decisions);
+  }
   int printed = 0;
   for (const VerifyLeak& l : r.leaks) {
     if (printed++ == 20) {
