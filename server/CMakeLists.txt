@@ -9,7 +9,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # The page's files, embedded into viabd (server/web_assets.h): a generated .cc with their bytes,
 # rebuilt when one changes. The shipped examples come along for the page's job form.
-set(VIAB_WEB_FILES index.html app.js app.css)
+set(VIAB_WEB_FILES index.html app.js app.css favicon.svg)
 file(GLOB VIAB_WEB_EXAMPLES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/*.json)
 list(TRANSFORM VIAB_WEB_FILES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/web/ OUTPUT_VARIABLE
      VIAB_WEB_PATHS)

@@ -1,0 +1,262 @@
+#!/usr/bin/python3
+"""viabd's web page in headless Chromium, against a real viabd on loopback (ctest -L web).
+
+Chromium is driven over the DevTools protocol's pipe (tests/web/cdp.py, standard library only).
+The page must load without console errors, CSP violations or failed loads; list the store's
+kernels; colour the double integrator's slice viable exactly where the server's Value says
+V <= 0; redraw a 7-D kernel's slice with the new fixed value when a slider moves; follow a
+submitted job to 100 % and then list its kernel; ask for the token, and say when it is wrong;
+show the server's own message for a bad spec. Screenshots of each view go to $VIAB_SCREENSHOTS
+when it is set (docs/images/ is made that way: scripts/web-screenshots.sh).
+
+Exit 77 (skipped) when no Chromium is installed (scripts/install-deps.sh installs it).
+"""
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from cdp import Browser, find_chromium  # noqa: E402
+from viabd_http import Viabd, example_spec, request, small_7d_spec, solve  # noqa: E402
+
+TOKEN = "s3cret"
+SHOTS = os.environ.get("VIAB_SCREENSHOTS", "")
+
+
+def is_viable_colour(rgb):
+    """The page's viable colours are greens; its others are grey-blues (app.js colourOf)."""
+    r, g, b = rgb[:3]
+    return g > r + 20 and g > b + 20
+
+
+class Page(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.work = tempfile.mkdtemp(prefix="viab-web-")
+        cls.server = Viabd(os.path.join(cls.work, "store"), "--token", TOKEN)
+        cls.url = cls.server.url
+        for spec, name in ((example_spec("double_integrator.json"), "di"),
+                           (small_7d_spec(3), "aircraft7")):
+            job = solve(cls.server, spec, name, token=TOKEN)
+            assert job["state"] == "SUCCEEDED", job
+        cls.browser = Browser()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.browser.close()
+        cls.server.stop()
+        shutil.rmtree(cls.work, ignore_errors=True)
+
+    def setUp(self):
+        self.b = self.browser
+        # A fresh document: no token in memory.
+        self.b.navigate(self.url + "/")
+        self.b.errors.clear()
+        # The HTTP statuses a test provokes on purpose (the browser logs each as an error).
+        self.expected_statuses = []
+
+    def tearDown(self):
+        self.b.pump(0.1)
+        errors = [e for e in self.b.errors
+                  if not (e[0] == "log" and e[1].startswith("network: ") and "/v1/" in e[1] and
+                          any(f"status of {s} " in e[1] for s in self.expected_statuses))]
+        self.assertEqual(errors, [], "console errors, CSP violations or failed loads")
+
+    def go(self, hash_):
+        """A view of the page already loaded, as its links do."""
+        self.b.evaluate(f"location.hash = {json.dumps(hash_)}")
+
+    def jobs_view(self):
+        """The jobs view with its list and examples loaded: clicks then land where aimed."""
+        self.go("#/jobs")
+        self.b.wait_for("document.querySelectorAll('tr[data-job]').length >= 2 &&"
+                        " document.querySelectorAll('#example option').length > 1",
+                        what="the job list and the examples")
+
+    def shot(self, name):
+        if SHOTS:
+            os.makedirs(SHOTS, exist_ok=True)
+            self.b.screenshot(os.path.join(SHOTS, name))
+
+    def wait_drawn(self, after=0):
+        return int(self.b.wait_for(
+            f"(() => {{ const c = document.getElementById('slice');"
+            f" return c && Number(c.dataset.drawn || 0) > {after} && c.dataset.drawn; }})()",
+            what="the slice drawn"))
+
+    def set_token(self, token):
+        self.b.click("#token-button")
+        self.b.evaluate("document.getElementById('token-input').value = ''")
+        self.b.type_text("#token-input", token)
+        self.b.click("#token-save")
+
+    # --- the views ---
+
+    def test_lists_kernels(self):
+        names = self.b.wait_for("document.body.dataset.kernels", what="the kernel list")
+        listed = sorted(k["name"] for k in request(self.url + "/v1/kernels").json()["kernels"])
+        self.assertEqual(sorted(names.split(",")), listed)
+        self.assertIn("aircraft7", listed)
+        row = self.b.evaluate("[...document.querySelectorAll('tr[data-kernel=di] td')]"
+                              ".map(td => td.textContent)")
+        self.assertEqual(row[0], "di")
+        self.assertEqual(row[1], "double_integrator")
+        self.assertIn("101 × 101", row[2])
+        self.assertEqual(row[3], "upwind / none")
+        fraction = request(self.url + "/v1/kernels/di").json()["stats"]["kernelFraction"]
+        self.assertEqual(row[4], f"{100 * fraction:.1f} %")
+        self.shot("web-kernels.png")
+
+    def test_slice_is_viable_exactly_where_v_is_not_positive(self):
+        self.go("#/kernel/di")
+        self.wait_drawn()
+        g = self.b.evaluate("window.viabPage.geometry")
+        s = self.b.evaluate("window.viabPage.slice")
+        nx, ny = g["nx"], g["ny"]
+        self.assertEqual((nx, ny), (101, 101))
+        nodes = [(ix, iy) for ix in range(0, nx, 4) for iy in range(0, ny, 4)]
+        # V from the API itself, not from the page.
+        states = [{"x": [s["x"][ix], s["y"][iy]]} for ix, iy in nodes]
+        values = request(self.url + "/v1/kernels/di:value", "POST",
+                         {"states": states}).json()["values"]
+        centres = [[g["left"] + (ix + 0.5) * g["cellWidth"],
+                    g["top"] + (ny - 1 - iy + 0.5) * g["cellHeight"]] for ix, iy in nodes]
+        pixels = self.b.evaluate(f"""(() => {{
+            const ctx = document.getElementById('slice').getContext('2d');
+            return {json.dumps(centres)}.map(([x, y]) =>
+                Array.from(ctx.getImageData(Math.floor(x), Math.floor(y), 1, 1).data)); }})()""")
+        inside = [v <= 0 for v in values]
+        self.assertTrue(any(inside) and not all(inside), "both kinds of node are checked")
+        wrong = [(n, v, p) for n, v, p in zip(nodes, values, pixels)
+                 if is_viable_colour(p) != (v <= 0)]
+        self.assertEqual(wrong, [], "nodes whose colour disagrees with the sign of V")
+        # The cursor's readout: V at the node under the mouse, and the feedback.
+        ix, iy = 50, 70
+        x, y = (g["left"] + (ix + 0.5) * g["cellWidth"], g["top"] + (ny - 1 - iy + 0.5) *
+                g["cellHeight"])
+        box = self.b.evaluate("(() => { const r = document.getElementById('slice')"
+                              ".getBoundingClientRect(); return [r.left, r.top]; })()")
+        self.b.mouse("mouseMoved", box[0] + x, box[1] + y)
+        u = self.b.wait_for("(() => { const e = document.getElementById('readout-u');"
+                            " return e && e.textContent !== '…' && e.textContent; })()",
+                            what="u* at the cursor")
+        fb = request(self.url + "/v1/kernels/di:feedback", "POST",
+                     {"queries": [{"state": {"x": [s["x"][ix], s["y"][iy]]},
+                                   "tau": float(self.b.evaluate(
+                                       "document.getElementById('tau').value"))}]}).json()
+        self.assertEqual(u, f"u = {fb['results'][0]['u'][0]:g} m/s^2")
+        self.shot("web-kernel.png")
+
+    def test_slider_moves_the_slice_of_a_7d_kernel(self):
+        self.go("#/kernel/aircraft7")
+        drawn = self.wait_drawn()
+        before = self.b.evaluate("document.getElementById('slice').toDataURL()")
+        shown = self.b.evaluate("document.getElementById('fixed-gamma_K').textContent")
+        self.assertEqual(shown, "0 deg")  # the middle node of [-2, 2] deg, 3 nodes
+        requests = self.b.evaluate("window.viabPage.sliceRequests")
+        # A real key press on the slider (the browser moves it one node and fires input).
+        self.b.key("#slider-gamma_K", "ArrowRight", "ArrowRight", 39)
+        self.wait_drawn(drawn)
+        self.assertEqual(self.b.evaluate("window.viabPage.sliceRequests"), requests + 1)
+        self.assertEqual(self.b.evaluate("document.getElementById('fixed-gamma_K').textContent"),
+                         "2 deg")
+        s = self.b.evaluate("window.viabPage.slice")
+        self.assertEqual(s["fixed"][2], 2)
+        after = self.b.evaluate("document.getElementById('slice').toDataURL()")
+        self.assertNotEqual(before, after, "the picture changed")
+        # The page's picture is the server's slice at the new node.
+        direct = request(self.url + "/v1/kernels/aircraft7:slice", "POST",
+                         {"xAxis": "h", "yAxis": "V_K", "at": {
+                             a: v for a, v in zip(["h", "V_K", "gamma_K", "chi_K", "alpha_K",
+                                                   "mu_K", "delta_T"], s["fixed"])
+                             if a not in ("h", "V_K")}}).json()
+        self.assertEqual(direct["values"], s["values"])
+        self.shot("web-kernel-7d.png")
+
+    def test_job_progress_to_100_then_listed(self):
+        self.jobs_view()
+        self.set_token(TOKEN)
+        self.b.evaluate("""(() => { const s = document.getElementById('example');
+            s.value = 'double_integrator.json'; s.dispatchEvent(new Event('change')); })()""")
+        self.b.wait_for("document.getElementById('spec').value.includes('double_integrator')")
+        self.b.evaluate("document.getElementById('job-name').value = ''")
+        self.b.type_text("#job-name", "webjob")
+        self.b.click("#submit")
+        job_id = self.b.wait_for(
+            "(() => { for (const tr of document.querySelectorAll('tr[data-job]'))"
+            " if (tr.children[1].textContent === 'webjob') return tr.dataset.job; })()",
+            what="the submitted job's row")
+        pct = self.b.wait_for(
+            f"(() => {{ const tr = document.querySelector('tr[data-job=\"{job_id}\"]');"
+            f" return tr && tr.dataset.state === 'SUCCEEDED' &&"
+            f" tr.querySelector('.pct').textContent; }})()", timeout=60, what="100 %")
+        self.assertEqual(pct, "100 %")
+        self.assertEqual(request(self.url + "/v1/jobs/" + job_id).json()["state"], "SUCCEEDED")
+        self.shot("web-jobs.png")
+        # The row links to the kernel, and the list has it.
+        self.b.click(f"tr[data-job=\"{job_id}\"] a")
+        self.wait_drawn()
+        self.go("#/")
+        self.b.wait_for("(document.body.dataset.kernels || '').split(',').includes('webjob')",
+                        what="webjob in the kernel list")
+
+    def test_token_asked_and_wrong_token_shown(self):
+        self.expected_statuses = [401]
+        self.jobs_view()
+        self.b.evaluate("document.getElementById('spec').value = " +
+                        json.dumps(json.dumps(example_spec("double_integrator.json"))))
+        self.b.click("#submit")
+        msg = self.b.wait_for("!document.getElementById('token-panel').hidden &&"
+                              " document.getElementById('token-message').textContent",
+                              what="the token panel")
+        self.assertIn("needs a token", msg)
+        self.b.type_text("#token-input", "not-the-token")
+        self.b.click("#token-save")
+        msg = self.b.wait_for("(() => { const m = document.getElementById('token-message');"
+                              " return m.className === 'bad' && m.textContent; })()",
+                              what="the wrong-token message")
+        self.assertIn("Wrong token", msg)
+        self.assertIn("invalid bearer token", msg)
+        self.shot("web-token.png")
+        # The right one runs the waiting call.
+        self.b.evaluate("document.getElementById('token-input').value = ''")
+        self.b.type_text("#token-input", TOKEN)
+        self.b.click("#token-save")
+        self.b.wait_for("document.getElementById('token-panel').hidden", what="the panel closed")
+        self.b.wait_for("document.querySelectorAll('tr[data-job]').length > 0")
+
+    def test_bad_spec_shows_the_servers_message(self):
+        self.expected_statuses = [400]
+        self.jobs_view()
+        self.set_token(TOKEN)
+        spec = example_spec("double_integrator.json")
+        spec["axes"][1]["upper"] = -5  # below its lower bound
+        self.b.evaluate("document.getElementById('spec').value = " + json.dumps(json.dumps(spec)))
+        self.b.click("#submit")
+        shown = self.b.wait_for("document.getElementById('submit-error').textContent",
+                                what="the error")
+        direct = request(self.url + "/v1/jobs", "POST", {"spec": spec, "name": ""}, token=TOKEN)
+        self.assertEqual(direct.status, 400)
+        self.assertEqual(shown, direct.json()["message"])
+        self.assertIn("axes[1]", shown)
+        self.shot("web-bad-spec.png")
+
+    def test_health(self):
+        self.go("#/health")
+        self.b.wait_for("(() => { const e = document.getElementById('health-status');"
+                        " return e && e.textContent === 'SERVING'; })()", what="SERVING")
+        # The second sample gives the rates.
+        self.b.wait_for("!document.getElementById('tiles').textContent.includes('…')",
+                        timeout=10, what="queries per second")
+        self.shot("web-health.png")
+
+
+if __name__ == "__main__":
+    if not find_chromium():
+        print("SKIP: no chromium (scripts/install-deps.sh installs Debian's chromium)")
+        sys.exit(77)
+    unittest.main(verbosity=2)
