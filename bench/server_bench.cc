@@ -7,7 +7,11 @@
 // Not Google Benchmark: the figures wanted are percentiles of single calls under a given
 // concurrency, which a plain timed loop reports directly.
 //
-//   server_bench [--seconds S]     results: docs/performance.md, "Kernel service"
+//   server_bench [--seconds S] [--compare-http]     results: docs/performance.md, "Kernel service"
+//
+// --compare-http: only the unary Feedback and Value (batch 1) rows, first with the HTTP/JSON
+// listener off, then on (--http-listen 127.0.0.1:0, idle), twice, in the same run: what the
+// listener costs a gRPC query.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -121,8 +125,10 @@ void Report(const char* what, int clients, Result r, const char* unit) {
 int main(int argc, char** argv) {
   using namespace viab;  // NOLINT: main of a benchmark
   double seconds = 3;
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
+  bool compare_http = false;
+  for (int i = 1; i < argc; ++i) {
+    if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
+    if (std::strcmp(argv[i], "--compare-http") == 0) compare_http = true;
   }
   ModelRegistry models;
   if (!RegisterExampleModels(models).ok()) return 1;
@@ -152,6 +158,41 @@ int main(int argc, char** argv) {
   options.store = store;
   options.max_batch = 4096;
   options.models = &models;
+  auto feedback = [](client::ViabClient& c, std::mt19937& rng, uint64_t* items) {
+    auto r = c.Feedback("chain7", {{RandomState(rng), 0.05, {}, {}}});
+    if (items) *items = 1;
+    return r.ok();
+  };
+  if (compare_http) {
+    auto value = [](client::ViabClient& c, std::mt19937& rng, uint64_t* items) {
+      auto r = c.Value("chain7", {RandomState(rng)});
+      if (items) *items = 1;
+      return r.ok();
+    };
+    // Off, on, off, on: on a busy machine the spread between the two "off" rounds is the noise
+    // any difference has to exceed.
+    for (const char* http : {"", "127.0.0.1:0", "", "127.0.0.1:0"}) {
+      options.http_listen = http;
+      auto srv = server::Server::Start(options);
+      if (!srv.ok()) {
+        std::fprintf(stderr, "server_bench: %s\n", std::string(srv.status().message()).c_str());
+        return 1;
+      }
+      const std::string target = "127.0.0.1:" + std::to_string((*srv)->port());
+      std::printf(
+          "server: in-process viabd on %s, HTTP listener %s, %u hardware threads, %.0f s "
+          "per row\n",
+          target.c_str(), *http ? "on" : "off", std::thread::hardware_concurrency(), seconds);
+      for (int clients : {1, 16}) {
+        Report("Feedback (unary, 1 query)", clients, Run(target, clients, seconds, feedback),
+               "queries");
+        Report("Value (batch of 1)", clients, Run(target, clients, seconds, value), "states");
+      }
+      (*srv)->Shutdown(std::chrono::milliseconds(100));
+    }
+    std::filesystem::remove_all(store);
+    return 0;
+  }
   auto srv = server::Server::Start(options);
   if (!srv.ok()) {
     std::fprintf(stderr, "server_bench: %s\n", std::string(srv.status().message()).c_str());
@@ -161,11 +202,6 @@ int main(int argc, char** argv) {
   std::printf("server: in-process viabd on %s, %u hardware threads, %.0f s per row\n",
               target.c_str(), std::thread::hardware_concurrency(), seconds);
 
-  auto feedback = [](client::ViabClient& c, std::mt19937& rng, uint64_t* items) {
-    auto r = c.Feedback("chain7", {{RandomState(rng), 0.05, {}, {}}});
-    if (items) *items = 1;
-    return r.ok();
-  };
   for (int clients : {1, 16}) {
     Report("Feedback (unary, 1 query)", clients, Run(target, clients, seconds, feedback),
            "queries");

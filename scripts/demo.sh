@@ -17,8 +17,10 @@ echo "== two quick games in process (viabsolve): the double integrator and air3D
 "$viabsolve" -q examples/air3d.json -o "$out/air3d.h5"
 "$viabsolve" slice "$out/air3d.h5" --x x --y y --at psi=3.14159 -o "$out/air3d_psi_pi.png"
 
-echo "== starting the kernel service (store $out/store, 127.0.0.1, a free port)"
-build/server/viabd --store "$out/store" --listen 127.0.0.1:0 >"$out/viabd.log" 2>&1 &
+echo "== starting the kernel service (store $out/store, 127.0.0.1, free ports for gRPC and the web page)"
+# The web page and HTTP/JSON API on ${VIAB_DEMO_HTTP:-127.0.0.1:0} (docs/server.md).
+build/server/viabd --store "$out/store" --listen 127.0.0.1:0 \
+  --http-listen "${VIAB_DEMO_HTTP:-127.0.0.1:0}" >"$out/viabd.log" 2>&1 &
 viabd_pid=$!
 trap 'kill -TERM "$viabd_pid" 2>/dev/null || true' EXIT
 port=
@@ -30,6 +32,9 @@ done
 [ -n "$port" ] || { echo "viabd did not start:"; cat "$out/viabd.log"; exit 1; }
 server=127.0.0.1:$port
 "$viabctl" --server "$server" health
+url=$(sed -n 's/.*web page and HTTP API on \([^ "]*\).*/\1/p' "$out/viabd.log" | head -1)
+echo "== the web page: open $url in a browser (kernels, slices, jobs; while the demo runs, or to"
+echo "   the end with VIAB_DEMO_KEEP=1)"
 
 name=reduced_aircraft_demo
 echo "== solving examples/reduced_aircraft_demo.json through the service (OUTER on Table 1's box: under a minute on 2 quiet cores)"
@@ -68,7 +73,11 @@ for mode in paper safety-filter; do
   fi
 done
 
-kill -TERM "$viabd_pid"
+if [ "${VIAB_DEMO_KEEP:-0}" = 1 ]; then
+  echo "== viabd keeps serving: the web page is $url (Ctrl-C stops it)"
+  wait "$viabd_pid" || true
+fi
+kill -TERM "$viabd_pid" 2>/dev/null || true
 wait "$viabd_pid" || true
 trap - EXIT
 echo

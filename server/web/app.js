@@ -464,20 +464,26 @@ function slicePanel(root, info) {
       if (v < vmin) vmin = v;
       if (v > vmax) vmax = v;
     }
-    // Cells: node (ix, iy) fills [left + ix cw, +cw) x [top + (ny - 1 - iy) ch, +ch).
+    // Cells: node (ix, iy) fills [left + ix cw, +cw) x [top + (ny - 1 - iy) ch, +ch). One
+    // colour per node, then rows of pixels copied from it (no allocation per pixel).
     const img = ctx.createImageData(Math.round(pw), Math.round(ph));
     const iw = img.width;
     const ih = img.height;
+    const colours = new Uint8Array(3 * nx * ny);
+    for (let k = 0; k < nx * ny; k++) colours.set(colourOf(s.values[k], vmin, vmax), 3 * k);
+    const column = new Int32Array(iw);
+    for (let px = 0; px < iw; px++) column[px] = Math.min(nx - 1, Math.floor(px / (iw / nx)));
+    const data = img.data;
     for (let py = 0; py < ih; py++) {
       const iy = ny - 1 - Math.min(ny - 1, Math.floor(py / (ih / ny)));
-      for (let px = 0; px < iw; px++) {
-        const ix = Math.min(nx - 1, Math.floor(px / (iw / nx)));
-        const c = colourOf(s.values[iy * nx + ix], vmin, vmax);
-        const o = 4 * (py * iw + px);
-        img.data[o] = c[0];
-        img.data[o + 1] = c[1];
-        img.data[o + 2] = c[2];
-        img.data[o + 3] = 255;
+      const row = iy * nx;
+      let o = 4 * py * iw;
+      for (let px = 0; px < iw; px++, o += 4) {
+        const c = 3 * (row + column[px]);
+        data[o] = colours[c];
+        data[o + 1] = colours[c + 1];
+        data[o + 2] = colours[c + 2];
+        data[o + 3] = 255;
       }
     }
     ctx.putImageData(img, M.left, M.top);

@@ -12,7 +12,6 @@ import time
 import urllib.error
 import urllib.request
 
-VIABD = os.environ.get("VIABD", "")
 SOURCE = os.environ.get("VIAB_SOURCE_DIR",
                         os.path.join(os.path.dirname(__file__), "..", ".."))
 
@@ -36,7 +35,7 @@ class Viabd:
         self.log_path = os.path.join(store, ".viabd.log")
         with open(self.log_path, "ab") as log:
             self.proc = subprocess.Popen(
-                [VIABD, "--store", store, "--listen", "127.0.0.1:0", "--port-file", port_file,
+                [os.environ["VIABD"], "--store", store, "--listen", "127.0.0.1:0", "--port-file", port_file,
                  "--http-listen", "127.0.0.1:0", "--http-port-file", http_port_file,
                  "--threads", "1", *args], stdout=log, stderr=subprocess.STDOUT)
         for _ in range(400):
