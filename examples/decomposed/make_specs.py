@@ -30,7 +30,7 @@ GAMES = {
 
 
 def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_count=2,
-         box=None, commands=None, delta=None):
+         box=None, commands=None, delta=None, fixed=None):
     states, own, coupling = GAMES[game]
     box = dict(BOX, **(box or {}))
     commands = dict(COMMANDS, **(commands or {}))
@@ -43,6 +43,11 @@ def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_c
             for s, n in zip(states, nodes)]
     controls = [candidates(c, *commands[c], command_count) for c in own]
     coupled = [candidates(c, *box[c], k) for c, k in zip(coupling, coupling_counts)]
+    for c in coupled:  # a coupling input held at one value (not a sound band: a diagnosis)
+        if c["name"] in (fixed or {}):
+            c.update({"values": [fixed[c["name"]]]})
+            for key in ("lower", "upper", "count"):
+                del c[key]
     wind = [candidates(w, "m/s", -3, 3, wind_count) for w in ("u_W", "v_W", "w_W")]
     solver = {"algorithm": algorithm}
     if delta:
@@ -83,7 +88,17 @@ TRIM_ALPHA_C = {"alpha_K_c": ("deg", 0.5, 4.5)}
 FAST_NARROW = dict(TRIM_BOX, V_K=("m/s", 185, 187), delta_T=("%", 80, 90))
 SPLIT_BAND = {"V_K": ("m/s", 180, 195), "gamma_K": ("deg", -0.5, 0.5),
               "alpha_K": ("deg", 1.5, 3.5)}
+TRIM = {"h": 9980, "V_K": 186, "gamma_K": 0, "alpha_K": 2.357, "delta_T": 84.36}
+# The lateral game's coupling in a band around the trim, a quarter of the split's widths.
+LATERAL_QUARTER = {"alpha_K": ("deg", 1.982, 2.732), "V_K": ("m/s", 184.75, 187.25),
+                   "gamma_K": ("deg", -0.125, 0.125), "delta_T": ("%", 80, 90)}
 BAND_RUNS = {
+    "lateral_inner_trim_coupling.json": dict(
+        game="lateral", nodes=[800, 800], coupling_counts=[1, 1, 1, 1, 1], command_count=5,
+        wind_count=3, delta=0.05, fixed=TRIM),
+    "lateral_inner_quarter_band.json": dict(
+        game="lateral", nodes=[1600, 1600], coupling_counts=[2, 3, 3, 3, 2], command_count=5,
+        wind_count=3, delta=0.05, box=LATERAL_QUARTER),
     "longitudinal_inner_trim_box.json": dict(
         game="longitudinal", nodes=[26, 41, 21, 11, 11], coupling_counts=[3], command_count=3,
         wind_count=3, box=TRIM_BOX, commands=TRIM_ALPHA_C, delta=0.3),
