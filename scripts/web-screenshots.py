@@ -47,6 +47,15 @@ def main():
         b.screenshot(os.path.join(out, name))
         print("wrote", os.path.join(out, name))
 
+    def click_node(ix, iy):
+        g = b.evaluate("window.viabPage.geometry")
+        box = b.evaluate("(() => { const r = document.getElementById('slice')"
+                         ".getBoundingClientRect(); return [r.left, r.top]; })()")
+        x = box[0] + g["left"] + (ix + 0.5) * g["cellWidth"]
+        y = box[1] + g["top"] + (g["ny"] - 1 - iy + 0.5) * g["cellHeight"]
+        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
+            b.mouse(kind, x, y)
+
     def drawn():
         b.wait_for("document.getElementById('slice') && "
                    "document.getElementById('slice').dataset.drawn")
@@ -63,8 +72,10 @@ def main():
         g = b.evaluate("window.viabPage.geometry")
         box = b.evaluate("(() => { const r = document.getElementById('slice')"
                          ".getBoundingClientRect(); return [r.left, r.top]; })()")
-        b.mouse("mouseMoved", box[0] + g["left"] + 62.5 * g["cellWidth"],
-                box[1] + g["top"] + 30.5 * g["cellHeight"])
+        # A click flies the model from the node (before any screenshot: a full-page capture
+        # resizes the viewport for a moment).
+        click_node(62, 30)
+        b.wait_for("!!document.getElementById('rollout-last')")
         b.wait_for("(() => { const e = document.getElementById('readout-u');"
                    " return e && e.textContent !== '…'; })()")
         shot("web-kernel.png")
@@ -84,6 +95,8 @@ def main():
                     box[1] + g["top"] + 5.5 * g["cellHeight"])
             b.wait_for("(() => { const e = document.getElementById('readout-u');"
                        " return e && e.textContent !== '…'; })()")
+            click_node(7, 5)
+            b.wait_for("!!document.getElementById('rollout-last')", timeout=60)
             shot("web-kernel-7d.png")
 
         # A slow solve, watched live.

@@ -423,6 +423,8 @@ struct HttpApi::Impl {
           &KernelServiceImpl::Feedback);
     Unary("POST", "/v1/kernels/" + name + ":slice", {ks, "GetSlice", "kernel", true}, k,
           &KernelServiceImpl::GetSlice);
+    Unary("POST", "/v1/kernels/" + name + ":rollout", {ks, "Rollout", "kernel", true}, k,
+          &KernelServiceImpl::Rollout);
     Unary("POST", "/v1/jobs", {ss, "SubmitSolve", nullptr, true}, j,
           &SolveServiceImpl::SubmitSolve);
     Unary("GET", "/v1/jobs", {ss, "ListJobs", nullptr, false}, j, &SolveServiceImpl::ListJobs);

@@ -329,7 +329,8 @@ function kernelView(main, name) {
       el("table", {}, el("tbody", {}, candidates(info.controls))),
       el("h2", {}, "Disturbances"),
       el("table", {}, el("tbody", {}, candidates(info.disturbances)))));
-    cleanups.push(slicePanel(left, info));
+    const slice = slicePanel(left, info);
+    rolloutPanel(left, info, slice);
   })();
   return () => { stopped = true; cleanups.forEach((f) => f && f()); };
 }
@@ -619,7 +620,175 @@ function slicePanel(root, info) {
 
   buildSliders();
   requestSlice();
-  return () => {};
+  return view;
+}
+
+// --- rollout: the model flown from a state picked on the slice ---
+
+// One time series on its own small canvas: the box [lower, upper] shaded when given, the curve,
+// its name and unit, the ends of both axes.
+function plotSeries(canvas, t, y, opts) {
+  const ctx = canvas.getContext("2d");
+  const W = canvas.width;
+  const H = canvas.height;
+  const m = { left: 58, right: 8, top: 16, bottom: 16 };
+  ctx.fillStyle = "#fff";
+  ctx.fillRect(0, 0, W, H);
+  let lo = Math.min(...y);
+  let hi = Math.max(...y);
+  if (opts.box) {
+    lo = Math.min(lo, opts.box[0]);
+    hi = Math.max(hi, opts.box[1]);
+  }
+  if (opts.zero) {
+    lo = Math.min(lo, 0);
+    hi = Math.max(hi, 0);
+  }
+  if (!(hi > lo)) { lo -= 1; hi += 1; }
+  const pad = 0.06 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  const T = t[t.length - 1] || 1;
+  const X = (v) => m.left + (v / T) * (W - m.left - m.right);
+  const Y = (v) => m.top + (1 - (v - lo) / (hi - lo)) * (H - m.top - m.bottom);
+  if (opts.box) {
+    ctx.fillStyle = "#e8f3e9";
+    ctx.fillRect(m.left, Y(opts.box[1]), W - m.left - m.right, Y(opts.box[0]) - Y(opts.box[1]));
+    ctx.strokeStyle = "#9ccc9f";
+    ctx.strokeRect(m.left + 0.5, Y(opts.box[1]) + 0.5, W - m.left - m.right - 1,
+                   Y(opts.box[0]) - Y(opts.box[1]));
+  }
+  if (opts.zero) {
+    ctx.strokeStyle = "#999";
+    ctx.setLineDash([4, 3]);
+    ctx.beginPath();
+    ctx.moveTo(m.left, Y(0));
+    ctx.lineTo(W - m.right, Y(0));
+    ctx.stroke();
+    ctx.setLineDash([]);
+  }
+  ctx.strokeStyle = "#1f5fbf";
+  ctx.lineWidth = 1.6;
+  ctx.beginPath();
+  for (let k = 0; k < t.length; k++) {
+    const px = X(t[k]);
+    const py = Y(y[k]);
+    if (k === 0) {
+      ctx.moveTo(px, py);
+    } else if (opts.step) {
+      ctx.lineTo(px, Y(y[k - 1]));
+      ctx.lineTo(px, py);
+    } else {
+      ctx.lineTo(px, py);
+    }
+  }
+  ctx.stroke();
+  ctx.fillStyle = "#222";
+  ctx.font = "11px system-ui, DejaVu Sans, sans-serif";
+  ctx.textBaseline = "top";
+  ctx.textAlign = "left";
+  ctx.fillText(opts.label + (opts.unit ? " [" + opts.unit + "]" : ""), m.left + 4, 2);
+  ctx.textAlign = "right";
+  ctx.fillText(fmt(hi - pad, 3), m.left - 4, m.top - 6);
+  ctx.textBaseline = "bottom";
+  ctx.fillText(fmt(lo + pad, 3), m.left - 4, H - m.bottom + 6);
+  ctx.fillText(fmt(T, 3) + " s", W - m.right, H);
+  ctx.textAlign = "left";
+  ctx.fillText("0", m.left, H);
+  canvas.dataset.drawn = "1";
+}
+
+function rolloutPanel(root, info, slice) {
+  const card = el("div", { class: "card", id: "rollout" });
+  root.append(card);
+  const policy = el("select", { id: "rollout-policy" },
+    el("option", { value: "PLAIN" }, "plain (eqs. 12/13)"),
+    el("option", { value: "LOOKAHEAD" }, "look-ahead (1 s)"),
+    el("option", { value: "CERTIFIED" }, "certified (INNER kernels)"));
+  const wind = el("select", { id: "rollout-wind" },
+    el("option", { value: "WIND_ADVERSARY" }, "eq. (13)'s adversary"),
+    el("option", { value: "WIND_HELD_VERTEX" }, "a held vertex"),
+    el("option", { value: "WIND_RANDOM_VERTICES" }, "random vertices"),
+    el("option", { value: "WIND_NONE" }, "none"));
+  const vertex = el("input", { id: "rollout-vertex", type: "number", min: 0, step: 1, value: 0,
+    style: { width: "5em" }, title: "vertex index, or the random generator's seed" });
+  const horizon = el("input", { id: "rollout-horizon", type: "number", min: 0, step: "any",
+    value: 10, style: { width: "5em" } });
+  const fly = el("button", { id: "fly", class: "primary", type: "button", disabled: true }, "Fly");
+  const status = el("div", { id: "rollout-status", class: "muted" },
+    "Click a state on the slice to fly the model from it under the kernel's feedback.");
+  const final = el("dl", { class: "kv", id: "rollout-final" });
+  const plots = el("div", { id: "rollout-plots", class: "plots" });
+  card.append(el("h2", {}, "Rollout"),
+    el("div", { class: "controls" }, el("label", {}, "policy ", policy),
+      el("label", {}, "wind ", wind), el("label", {}, "vertex / seed ", vertex),
+      el("label", {}, "horizon ", horizon, " s"), fly),
+    status, final, plots);
+  let start = null;
+  const run = async () => {
+    if (!start) return;
+    const w = wind.value;
+    const req = {
+      start: { x: start }, horizonS: Number(horizon.value),
+      tauS: Number(document.getElementById("tau").value), wind: w,
+      policy: policy.value === "LOOKAHEAD"
+        ? { rule: "LOOKAHEAD", lookaheadS: 1, screenTolerance: 0.05, tieTolerance: 0.003 }
+        : { rule: policy.value },
+    };
+    if (w === "WIND_HELD_VERTEX") req.vertex = String(Math.max(0, Math.floor(Number(vertex.value))));
+    if (w === "WIND_RANDOM_VERTICES") req.seed = String(Math.max(0, Math.floor(Number(vertex.value))));
+    window.viabPage.rolloutRequest = req;
+    fly.disabled = true;
+    status.textContent = "flying…";
+    try {
+      const r = await api("POST", "/v1/kernels/" + encodeURIComponent(info.name) + ":rollout", req);
+      draw(r);
+    } catch (e) {
+      status.textContent = "";
+      final.replaceChildren();
+      plots.replaceChildren();
+      notice(e.message);
+    } finally {
+      fly.disabled = false;
+    }
+  };
+  function draw(r) {
+    window.viabPage.rollout = r;
+    const samples = r.samples;
+    const t = samples.map((s) => s.timeS);
+    const last = samples[samples.length - 1];
+    status.textContent = samples.length - 1 + " decisions of " + fmt(r.tauS) + " s, " +
+      (r.leftBox ? "left the box through " + r.exitAxis + " " + r.exitSide + " at " +
+        fmt(r.exitTimeS) + " s" : "in the box for the whole " + fmt(r.horizonS) + " s");
+    final.replaceChildren(
+      el("dt", {}, "start"), el("dd", {}, samples[0].state.map((v, j) =>
+        r.axes[j].name + " = " + withUnit(v, r.axes[j].unit)).join(", ")),
+      el("dt", {}, "last state"), el("dd", { id: "rollout-last", "data-state": JSON.stringify(last.state) },
+        last.state.map((v, j) => r.axes[j].name + " = " + withUnit(v, r.axes[j].unit)).join(", ") +
+        " at " + fmt(last.timeS) + " s"),
+      el("dt", {}, "V there"), el("dd", {}, fmt(last.value, 5)));
+    plots.replaceChildren();
+    const add = (y, opts, step) => {
+      const c = el("canvas", { width: 440, height: 110, class: "series" });
+      plots.append(c);
+      plotSeries(c, step ? t.slice(0, y.length) : t, y, opts);
+    };
+    r.axes.forEach((a, j) => add(samples.map((s) => s.state[j]),
+      { label: a.name, unit: a.unit, box: [a.lower, a.upper] }));
+    // Commands and winds are held from one decision to the next: steps.
+    const held = samples.filter((s) => s.command.length);
+    r.controls.forEach((c, j) => add(held.map((s) => s.command[j]),
+      { label: "command " + c.name, unit: c.unit, step: true }, true));
+    r.disturbances.forEach((d, j) => add(held.map((s) => s.wind[j]),
+      { label: "wind " + d.name, unit: d.unit, step: true }, true));
+    add(samples.map((s) => s.value), { label: "V", unit: "", zero: true });
+  }
+  slice.onPick = (state) => {
+    start = state;
+    fly.disabled = false;
+    run();
+  };
+  fly.addEventListener("click", run);
 }
 
 // --- jobs ---

@@ -151,6 +151,41 @@ class Page(unittest.TestCase):
         self.assertEqual(u, f"u = {fb['results'][0]['u'][0]:g} m/s^2")
         self.shot("web-kernel.png")
 
+    def test_rollout_from_a_clicked_state(self):
+        self.go("#/kernel/di")
+        self.wait_drawn()
+        g = self.b.evaluate("window.viabPage.geometry")
+        s = self.b.evaluate("window.viabPage.slice")
+        ix, iy = 60, 45
+        box = self.b.evaluate("(() => { const r = document.getElementById('slice')"
+                              ".getBoundingClientRect(); return [r.left, r.top]; })()")
+        x = box[0] + g["left"] + (ix + 0.5) * g["cellWidth"]
+        y = box[1] + g["top"] + (g["ny"] - 1 - iy + 0.5) * g["cellHeight"]
+        self.b.evaluate("document.getElementById('rollout-wind').value = 'WIND_ADVERSARY'")
+        self.b.mouse("mouseMoved", x, y)
+        self.b.mouse("mousePressed", x, y)
+        self.b.mouse("mouseReleased", x, y)
+        shown = json.loads(self.b.wait_for(
+            "(() => { const e = document.getElementById('rollout-last');"
+            " return e && e.dataset.state; })()", what="the rollout"))
+        # The same flight asked of the API directly: the page's last state is the RPC's.
+        tau = float(self.b.evaluate("document.getElementById('tau').value"))
+        r = request(self.url + "/v1/kernels/di:rollout", "POST",
+                    {"start": {"x": [s["x"][ix], s["y"][iy]]}, "horizonS": 10, "tauS": tau,
+                     "wind": "WIND_ADVERSARY", "policy": {"rule": "PLAIN"}}).json()
+        self.assertEqual(shown, r["samples"][-1]["state"])
+        # Every curve is drawn: x, y, the command, the wind, V; each canvas holds the curve's
+        # colour.
+        counts = self.b.evaluate("""[...document.querySelectorAll('#rollout-plots canvas')]
+            .map(c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+              let n = 0;
+              for (let i = 0; i < d.length; i += 4)
+                if (d[i] < 80 && d[i + 1] > 70 && d[i + 1] < 130 && d[i + 2] > 160) n++;
+              return n; })""")
+        self.assertEqual(len(counts), 5)
+        self.assertTrue(all(n > 20 for n in counts), counts)
+        self.shot("web-rollout.png")
+
     def test_slider_moves_the_slice_of_a_7d_kernel(self):
         self.go("#/kernel/aircraft7")
         drawn = self.wait_drawn()

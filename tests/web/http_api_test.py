@@ -108,6 +108,25 @@ class HttpApi(unittest.TestCase):
         self.assertIn(r["v"][0], (-0.5, 0.5))
         self.assertAlmostEqual(r["value"], values[1], places=5)
 
+    def test_rollout(self):
+        req = {"start": {"x": [0.2, 0.1]}, "horizonS": 3, "tauS": 0.05, "wind": "WIND_ADVERSARY"}
+        r = self.post("/v1/kernels/di:rollout", req).json()
+        self.assertEqual([a["name"] for a in r["axes"]], ["x", "y"])
+        samples = r["samples"]
+        self.assertEqual(samples[0]["state"], [0.2, 0.1])
+        self.assertAlmostEqual(samples[-1]["timeS"], 3 if not r["leftBox"] else r["exitTimeS"])
+        self.assertEqual(int(r["decisions"]), len(samples) - 1)
+        # V along the flight is the kernel's Value at the states flown.
+        picks = samples[::10]
+        values = self.post("/v1/kernels/di:value",
+                           {"states": [{"x": s["state"]} for s in picks]}).json()["values"]
+        for s, v in zip(picks, values):
+            self.assertAlmostEqual(s["value"], v, places=5)
+        self.assertError(self.post("/v1/kernels/di:rollout", dict(req, horizonS=-1)), 400, 3,
+                         "horizon_s")
+        self.assertError(self.post("/v1/kernels/di:rollout", dict(req, wind="BREEZE")), 400, 3,
+                         "body")
+
     def test_jobs_list_get_watch_cancel(self):
         jobs = self.get("/v1/jobs").json()["jobs"]
         self.assertIn(self.job["id"], [j["id"] for j in jobs])
