@@ -325,6 +325,7 @@ function kernelView(main, name) {
         el("td", {}, a.unit), el("td", { class: "num" }, fmt(a.lower)),
         el("td", { class: "num" }, fmt(a.upper)), el("td", { class: "num" }, a.nodes),
         el("td", {}, a.boundary)))))));
+    if (info.verification) right.append(verificationCard(info.verification));
     right.append(el("div", { class: "card" }, el("h2", {}, "Controls"),
       el("table", {}, el("tbody", {}, candidates(info.controls))),
       el("h2", {}, "Disturbances"),
@@ -333,6 +334,24 @@ function kernelView(main, name) {
     rolloutPanel(left, info, slice);
   })();
   return () => { stopped = true; cleanups.forEach((f) => f && f()); };
+}
+
+// The closed-loop figures of `viabsolve verify` (docs/solver.md), when the file has them.
+function verificationCard(v) {
+  const pctOf = (n, d) => (Number(d) ? (100 * Number(n) / Number(d)).toFixed(1) + " %" : "–");
+  return el("div", { class: "card", id: "verification" }, el("h2", {}, "Verification"),
+    el("p", { class: "muted" }, v.samples + " viable and " + v.samples +
+      " non-viable starts, " + fmt(v.horizonS) + " s, τ " + fmt(v.tauS) + " s, seed " + v.seed +
+      (v.note ? " (" + v.note + ")" : "")),
+    el("table", {}, el("thead", {}, el("tr", {}, el("th", {}, "policy"), el("th", {}, "wind"),
+      el("th", { class: "num" }, "leaks"), el("th", { class: "num" }, "upper 95 %"),
+      el("th", { class: "num" }, "first leak"), el("th", { class: "num" }, "driven out"))),
+    el("tbody", {}, v.cases.map((c) => el("tr", {}, el("td", {}, c.policy), el("td", {}, c.wind),
+      el("td", { class: "num" }, c.leaks + " / " + c.viableStarts),
+      el("td", { class: "num" }, (100 * c.leakUpper95).toFixed(2) + " %"),
+      el("td", { class: "num" }, Number(c.leaks) ? fmt(c.firstLeakS) + " s" : "–"),
+      el("td", { class: "num" }, c.tightnessDrivenOut + " / " + c.nonviableStarts + " (" +
+        pctOf(c.tightnessDrivenOut, c.nonviableStarts) + ")"))))));
 }
 
 function slicePanel(root, info) {

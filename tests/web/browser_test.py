@@ -15,8 +15,10 @@ Exit 77 (skipped) when no Chromium is installed (scripts/install-deps.sh install
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -37,12 +39,24 @@ class Page(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.work = tempfile.mkdtemp(prefix="viab-web-")
-        cls.server = Viabd(os.path.join(cls.work, "store"), "--token", TOKEN)
+        store = os.path.join(cls.work, "store")
+        cls.server = Viabd(store, "--token", TOKEN, "--rescan-every", "0.5")
         cls.url = cls.server.url
         for spec, name in ((example_spec("double_integrator.json"), "di"),
                            (small_7d_spec(3), "aircraft7")):
             job = solve(cls.server, spec, name, token=TOKEN)
             assert job["state"] == "SUCCEEDED", job
+        # A verified copy (viabsolve verify writes the closed-loop figures into the file),
+        # moved into the store for the rescan to load.
+        verified = os.path.join(cls.work, "di_verified.h5")
+        shutil.copy(os.path.join(store, "di.h5"), verified)
+        subprocess.run([os.environ["VIABSOLVE"], "verify", verified, "--samples", "20",
+                        "--horizon", "2"], check=True, capture_output=True, timeout=120)
+        os.rename(verified, os.path.join(store, "di_verified.h5"))
+        deadline = time.time() + 30
+        while request(cls.url + "/v1/kernels/di_verified").status != 200:
+            assert time.time() < deadline, "the verified kernel was not loaded"
+            time.sleep(0.2)
         cls.browser = Browser()
 
     @classmethod
@@ -99,6 +113,7 @@ class Page(unittest.TestCase):
     def test_lists_kernels(self):
         names = self.b.wait_for("document.body.dataset.kernels", what="the kernel list")
         listed = sorted(k["name"] for k in request(self.url + "/v1/kernels").json()["kernels"])
+        self.assertIn("di_verified", listed)
         self.assertEqual(sorted(names.split(",")), listed)
         self.assertIn("aircraft7", listed)
         row = self.b.evaluate("[...document.querySelectorAll('tr[data-kernel=di] td')]"
@@ -185,6 +200,17 @@ class Page(unittest.TestCase):
         self.assertEqual(len(counts), 5)
         self.assertTrue(all(n > 20 for n in counts), counts)
         self.shot("web-rollout.png")
+
+    def test_verification_figures_shown(self):
+        self.go("#/kernel/di_verified")
+        v = request(self.url + "/v1/kernels/di_verified").json()["verification"]
+        rows = self.b.wait_for("[...document.querySelectorAll('#verification tbody tr')]"
+                               ".map(tr => [...tr.children].map(td => td.textContent))",
+                               what="the verification table")
+        self.assertEqual(len(rows), len(v["cases"]))
+        for row, c in zip(rows, v["cases"]):
+            self.assertEqual(row[:3], [c["policy"], c["wind"],
+                                       f"{c['leaks']} / {c['viableStarts']}"])
 
     def test_slider_moves_the_slice_of_a_7d_kernel(self):
         self.go("#/kernel/aircraft7")
