@@ -53,9 +53,13 @@ class Page(unittest.TestCase):
         subprocess.run([os.environ["VIABSOLVE"], "verify", verified, "--samples", "20",
                         "--horizon", "2"], check=True, capture_output=True, timeout=120)
         os.rename(verified, os.path.join(store, "di_verified.h5"))
+        # And one to delete from the page.
+        shutil.copy(os.path.join(store, "di.h5"), os.path.join(cls.work, "doomed.h5"))
+        os.rename(os.path.join(cls.work, "doomed.h5"), os.path.join(store, "doomed.h5"))
         deadline = time.time() + 30
-        while request(cls.url + "/v1/kernels/di_verified").status != 200:
-            assert time.time() < deadline, "the verified kernel was not loaded"
+        while (request(cls.url + "/v1/kernels/di_verified").status != 200 or
+               request(cls.url + "/v1/kernels/doomed").status != 200):
+            assert time.time() < deadline, "the copied kernels were not loaded"
             time.sleep(0.2)
         cls.browser = Browser()
 
@@ -114,6 +118,7 @@ class Page(unittest.TestCase):
         names = self.b.wait_for("document.body.dataset.kernels", what="the kernel list")
         listed = sorted(k["name"] for k in request(self.url + "/v1/kernels").json()["kernels"])
         self.assertIn("di_verified", listed)
+        self.assertNotIn("doomed", listed, "test_delete_kernel runs first")
         self.assertEqual(sorted(names.split(",")), listed)
         self.assertIn("aircraft7", listed)
         row = self.b.evaluate("[...document.querySelectorAll('tr[data-kernel=di] td')]"
@@ -200,6 +205,17 @@ class Page(unittest.TestCase):
         self.assertEqual(len(counts), 5)
         self.assertTrue(all(n > 20 for n in counts), counts)
         self.shot("web-rollout.png")
+
+    def test_delete_kernel(self):
+        self.b.wait_for("(document.body.dataset.kernels || '').includes('doomed')")
+        self.set_token(TOKEN)
+        self.b.click("tr[data-kernel=doomed] button")
+        self.assertEqual(self.b.evaluate("document.querySelector('tr[data-kernel=doomed] button')"
+                                         ".textContent"), "Confirm delete")
+        self.b.click("tr[data-kernel=doomed] button")
+        self.b.wait_for("!document.querySelector('tr[data-kernel=doomed]')",
+                        what="the row gone")
+        self.assertEqual(request(self.url + "/v1/kernels/doomed").status, 404)
 
     def test_verification_figures_shown(self):
         self.go("#/kernel/di_verified")
