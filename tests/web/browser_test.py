@@ -15,8 +15,10 @@ Exit 77 (skipped) when no Chromium is installed (scripts/install-deps.sh install
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -37,12 +39,28 @@ class Page(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.work = tempfile.mkdtemp(prefix="viab-web-")
-        cls.server = Viabd(os.path.join(cls.work, "store"), "--token", TOKEN)
+        store = os.path.join(cls.work, "store")
+        cls.server = Viabd(store, "--token", TOKEN, "--rescan-every", "0.5")
         cls.url = cls.server.url
         for spec, name in ((example_spec("double_integrator.json"), "di"),
                            (small_7d_spec(3), "aircraft7")):
             job = solve(cls.server, spec, name, token=TOKEN)
             assert job["state"] == "SUCCEEDED", job
+        # A verified copy (viabsolve verify writes the closed-loop figures into the file),
+        # moved into the store for the rescan to load.
+        verified = os.path.join(cls.work, "di_verified.h5")
+        shutil.copy(os.path.join(store, "di.h5"), verified)
+        subprocess.run([os.environ["VIABSOLVE"], "verify", verified, "--samples", "20",
+                        "--horizon", "2"], check=True, capture_output=True, timeout=120)
+        os.rename(verified, os.path.join(store, "di_verified.h5"))
+        # And one to delete from the page.
+        shutil.copy(os.path.join(store, "di.h5"), os.path.join(cls.work, "doomed.h5"))
+        os.rename(os.path.join(cls.work, "doomed.h5"), os.path.join(store, "doomed.h5"))
+        deadline = time.time() + 30
+        while (request(cls.url + "/v1/kernels/di_verified").status != 200 or
+               request(cls.url + "/v1/kernels/doomed").status != 200):
+            assert time.time() < deadline, "the copied kernels were not loaded"
+            time.sleep(0.2)
         cls.browser = Browser()
 
     @classmethod
@@ -99,6 +117,8 @@ class Page(unittest.TestCase):
     def test_lists_kernels(self):
         names = self.b.wait_for("document.body.dataset.kernels", what="the kernel list")
         listed = sorted(k["name"] for k in request(self.url + "/v1/kernels").json()["kernels"])
+        self.assertIn("di_verified", listed)
+        self.assertNotIn("doomed", listed, "test_delete_kernel runs first")
         self.assertEqual(sorted(names.split(",")), listed)
         self.assertIn("aircraft7", listed)
         row = self.b.evaluate("[...document.querySelectorAll('tr[data-kernel=di] td')]"
@@ -150,6 +170,63 @@ class Page(unittest.TestCase):
                                        "document.getElementById('tau').value"))}]}).json()
         self.assertEqual(u, f"u = {fb['results'][0]['u'][0]:g} m/s^2")
         self.shot("web-kernel.png")
+
+    def test_rollout_from_a_clicked_state(self):
+        self.go("#/kernel/di")
+        self.wait_drawn()
+        g = self.b.evaluate("window.viabPage.geometry")
+        s = self.b.evaluate("window.viabPage.slice")
+        ix, iy = 60, 45
+        box = self.b.evaluate("(() => { const r = document.getElementById('slice')"
+                              ".getBoundingClientRect(); return [r.left, r.top]; })()")
+        x = box[0] + g["left"] + (ix + 0.5) * g["cellWidth"]
+        y = box[1] + g["top"] + (g["ny"] - 1 - iy + 0.5) * g["cellHeight"]
+        self.b.evaluate("document.getElementById('rollout-wind').value = 'WIND_ADVERSARY'")
+        self.b.mouse("mouseMoved", x, y)
+        self.b.mouse("mousePressed", x, y)
+        self.b.mouse("mouseReleased", x, y)
+        shown = json.loads(self.b.wait_for(
+            "(() => { const e = document.getElementById('rollout-last');"
+            " return e && e.dataset.state; })()", what="the rollout"))
+        # The same flight asked of the API directly: the page's last state is the RPC's.
+        tau = float(self.b.evaluate("document.getElementById('tau').value"))
+        r = request(self.url + "/v1/kernels/di:rollout", "POST",
+                    {"start": {"x": [s["x"][ix], s["y"][iy]]}, "horizonS": 10, "tauS": tau,
+                     "wind": "WIND_ADVERSARY", "policy": {"rule": "PLAIN"}}).json()
+        self.assertEqual(shown, r["samples"][-1]["state"])
+        # Every curve is drawn: x, y, the command, the wind, V; each canvas holds the curve's
+        # colour.
+        counts = self.b.evaluate("""[...document.querySelectorAll('#rollout-plots canvas')]
+            .map(c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+              let n = 0;
+              for (let i = 0; i < d.length; i += 4)
+                if (d[i] < 80 && d[i + 1] > 70 && d[i + 1] < 130 && d[i + 2] > 160) n++;
+              return n; })""")
+        self.assertEqual(len(counts), 5)
+        self.assertTrue(all(n > 20 for n in counts), counts)
+        self.shot("web-rollout.png")
+
+    def test_delete_kernel(self):
+        self.b.wait_for("(document.body.dataset.kernels || '').includes('doomed')")
+        self.set_token(TOKEN)
+        self.b.click("tr[data-kernel=doomed] button")
+        self.assertEqual(self.b.evaluate("document.querySelector('tr[data-kernel=doomed] button')"
+                                         ".textContent"), "Confirm delete")
+        self.b.click("tr[data-kernel=doomed] button")
+        self.b.wait_for("!document.querySelector('tr[data-kernel=doomed]')",
+                        what="the row gone")
+        self.assertEqual(request(self.url + "/v1/kernels/doomed").status, 404)
+
+    def test_verification_figures_shown(self):
+        self.go("#/kernel/di_verified")
+        v = request(self.url + "/v1/kernels/di_verified").json()["verification"]
+        rows = self.b.wait_for("[...document.querySelectorAll('#verification tbody tr')]"
+                               ".map(tr => [...tr.children].map(td => td.textContent))",
+                               what="the verification table")
+        self.assertEqual(len(rows), len(v["cases"]))
+        for row, c in zip(rows, v["cases"]):
+            self.assertEqual(row[:3], [c["policy"], c["wind"],
+                                       f"{c['leaks']} / {c['viableStarts']}"])
 
     def test_slider_moves_the_slice_of_a_7d_kernel(self):
         self.go("#/kernel/aircraft7")
