@@ -32,6 +32,17 @@ double LargestGap(std::vector<double> values) {
   return gap;
 }
 
+}  // namespace
+
+double CommandTime(const KernelGeometry& geo, int axis, double delta) {
+  const int lag = geo.lag_control.empty() ? -1 : geo.lag_control[axis];
+  if (lag < 0) return delta;
+  const double k = geo.bounds.bounds.control[axis][lag];
+  return k > 0 ? -std::expm1(-k * delta) / k : delta;
+}
+
+namespace {
+
 std::vector<double> Margins(const Problem& p, const KernelGeometry& geo, double delta, bool outer,
                             const std::vector<double>& v_margin) {
   const Grid& grid = p.grid;
@@ -39,13 +50,19 @@ std::vector<double> Margins(const Problem& p, const KernelGeometry& geo, double 
   const int n = grid.dims();
   std::vector<double> m(n);
   for (int i = 0; i < n; ++i) {
+    // A lag's exact transition contracts its own offset within the cell (by exp(-K delta))
+    // and follows its own motion: no L_ii terms. Its command moves it by (1 - exp(-K delta))
+    // per unit instead of delta K.
+    const int lag = geo.lag_control.empty() ? -1 : geo.lag_control[i];
     double lh = 0, lm = 0;
     for (int j = 0; j < n; ++j) {
+      if (lag >= 0 && j == i) continue;
       lh += b.state[i][j] * grid.spacing(j) / 2;
       lm += b.state[i][j] * b.speed[j] / 2;
     }
+    const double command = CommandTime(geo, i, delta);
     m[i] = (outer ? grid.spacing(i) : grid.spacing(i) / 2) + delta * lh + delta * delta * lm +
-           delta * (outer ? geo.quantisation[i] + geo.interval[i] : v_margin[i]);
+           (outer ? command * (geo.quantisation[i] + geo.interval[i]) : delta * v_margin[i]);
   }
   return m;
 }
@@ -197,6 +214,7 @@ class DiscriminatingScheme : public Scheme {
   int64_t full_columns_ = 0;
   std::vector<std::vector<int>> iu_, iv_;  // ComponentIndices of the candidate sets
   std::vector<double> scale_;              // delta / h_i
+  std::vector<int> lag_axes_;              // axes that are a control's linear lag
 
  public:
   // The certified strategy's side (CertifiedStrategy): the windows without the table, and
@@ -321,6 +339,10 @@ void DiscriminatingScheme::PlanCover() {
   }
   scale_.assign(n, 0.0);
   for (int i = 0; i < n; ++i) scale_[i] = geo_.delta / grid_.spacing(i);
+  lag_axes_.clear();
+  for (int i = 0; i < n; ++i) {
+    if (geo_.lag_control[i] >= 0) lag_axes_.push_back(i);
+  }
 }
 
 int64_t DiscriminatingScheme::FullColumn(int i, int64_t a, int64_t b) const {
@@ -357,6 +379,15 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
     p_.disturbances.Combination(b, absl::MakeSpan(s.v));
     model.Evaluate(s.x, s.u, s.v, absl::MakeSpan(s.f));
     for (int i = 0; i < n; ++i) s.full[FullColumn(i, a, b)] = s.f[i] * scale_[i];
+    // Lags move by their exact transition (the margins count no Taylor term for them).
+    for (int i : lag_axes_) {
+      double rate = 0;
+      const int j = model.LinearLag(i, s.x, &rate);
+      double command = s.u[j];
+      if (IsHold(command)) command = std::clamp(s.x[i], controls_.lower(j), controls_.upper(j));
+      s.full[FullColumn(i, a, b)] =
+          (command - s.x[i]) * -std::expm1(-rate * geo_.delta) / grid_.spacing(i);
+    }
   }
   for (int64_t c = 0; c < full_count_[0]; ++c) {
     figures.reach0 =
@@ -807,6 +838,15 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
       *p.model, BoxOf(p.subdomain.whole_grid != nullptr ? *p.subdomain.whole_grid : grid,
                       p.controls, p.disturbances));
   const DynamicsBounds& b = geo.bounds.bounds;
+  geo.lag_control.assign(n, -1);
+  {
+    std::vector<double> centre(n);
+    for (int i = 0; i < n; ++i) centre[i] = 0.5 * (grid.axis(i).lower + grid.axis(i).upper);
+    for (int i = 0; i < n; ++i) {
+      double rate = 0;
+      geo.lag_control[i] = p.model->LinearLag(i, centre, &rate);
+    }
+  }
   geo.quantisation.assign(n, 0.0);
   geo.interval.assign(n, 0.0);
   std::vector<double> v_margin(n, 0.0);
@@ -841,7 +881,8 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
       double worst = 0;
       for (int i = 0; i < n; ++i) {
         if (b.speed[i] > 0) {
-          worst = std::max(worst, (m[i] - d * geo.interval[i]) / (d * b.speed[i]));
+          worst =
+              std::max(worst, (m[i] - CommandTime(geo, i, d) * geo.interval[i]) / (d * b.speed[i]));
         }
       }
       if (worst < best) {

@@ -48,11 +48,21 @@ struct KernelGeometry {
   //        + delta^2 sum_j L_ij M_j / 2 (+ delta sum_k |df_i/dv_k| gap_k / 2 when f is not
   //        affine in v).
   std::vector<double> margin;
+  // Per axis: the control whose first-order lag the state is (Dynamics::LinearLag), or -1.
+  // Such an axis moves by its exact transition, and its margin has no term of its own:
+  //   rho_i = h_i + delta sum_{j != i} L_ij h_j / 2 + delta^2 sum_{j != i} L_ij M_j / 2
+  //           + (1 - exp(-K delta)) (gap / 2 or the interval's half-width),
+  // K = |df_i/du_j|'s bound (docs/solver.md, "Exact lags"); INNER's e_i likewise.
+  std::vector<int> lag_control;
   // INNER: how far K is eroded. Between 0 and delta the state stays in the hull of its
   // start box (node +- margin) and the box it reaches (viable cells, themselves inside K);
   // K is a box, hence convex, so the margin itself suffices.
   std::vector<double> erosion;
 };
+
+// How long a command acts on an axis' margin terms in one step: delta, or for a lag (K its
+// rate bound) (1 - exp(-K delta)) / K, so that K times it is the exact transition's gain.
+double CommandTime(const KernelGeometry& geo, int axis, double delta);
 
 // The geometry for delta, or for the preset delta (delta <= 0): the one that makes the
 // largest per-axis margin per second, relative to that axis' speed bound, smallest.

@@ -135,4 +135,45 @@ absl::Status CheckStructure(const Dynamics& model, absl::Span<const double> x_lo
   return absl::OkStatus();
 }
 
+absl::Status CheckLinearLags(const Dynamics& model, const BoundsBox& box, int samples) {
+  const int n = static_cast<int>(model.states().size());
+  std::mt19937_64 rng(4242);
+  auto draw = [&rng](const std::vector<double>& lo, const std::vector<double>& hi) {
+    std::vector<double> out(lo.size());
+    for (size_t i = 0; i < lo.size(); ++i) {
+      out[i] = std::uniform_real_distribution<double>(lo[i], hi[i])(rng);
+    }
+    return out;
+  };
+  std::vector<double> f(n);
+  for (int k = 0; k < samples; ++k) {
+    std::vector<double> x = draw(box.x_lower, box.x_upper);
+    const std::vector<double> u = draw(box.u_lower, box.u_upper);
+    const std::vector<double> v = draw(box.v_lower, box.v_upper);
+    model.Evaluate(x, u, v, absl::MakeSpan(f));
+    for (int i = 0; i < n; ++i) {
+      double rate = 0;
+      const int j = model.LinearLag(i, x, &rate);
+      if (j < 0) continue;
+      const std::string name = model.states()[i].name;
+      if (!(rate > 0)) {
+        return absl::InternalError(absl::StrCat("lag ", name, ": rate ", rate, " is not positive"));
+      }
+      const double want = rate * (u[j] - x[i]);
+      if (std::abs(f[i] - want) > 1e-9 * (1.0 + std::abs(want))) {
+        return absl::InternalError(
+            absl::StrCat("lag ", name, ": f = ", f[i], ", K (u - x) = ", want, " at sample ", k));
+      }
+      std::vector<double> moved = x;
+      moved[i] = std::uniform_real_distribution<double>(box.x_lower[i], box.x_upper[i])(rng);
+      double again = 0;
+      model.LinearLag(i, moved, &again);
+      if (std::abs(again - rate) > 1e-12 * rate) {
+        return absl::InternalError(absl::StrCat("lag ", name, ": its rate depends on ", name));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace viab

@@ -83,6 +83,16 @@ class Dynamics {
   // candidate is that command at each node. -1: none.
   virtual int held_state(int /*control*/) const { return -1; }
 
+  // A state that is a first-order lag of one control: f_state = K(x) (u_control - x_state)
+  // exactly, with K(x) > 0 depending on neither x_state nor the inputs (the aircraft's
+  // alpha_K and mu_K, eq. 32, K from the gain schedule). The kernel algorithms then move it
+  // by its exact transition over delta, (u - x) (1 - exp(-K delta)), which has no Taylor
+  // term of its own (docs/solver.md, "Exact lags"). Returns the control and sets *rate to
+  // K(x); -1 (and *rate untouched) if the state is none.
+  virtual int LinearLag(int /*state*/, absl::Span<const double> /*x*/, double* /*rate*/) const {
+    return -1;
+  }
+
   // The model's own constraint function g (g <= 0 is allowed), used with
   // Constraint MODEL. Models without one return false.
   virtual bool has_constraint() const { return false; }
@@ -135,6 +145,12 @@ absl::Status CheckStructure(const Dynamics& model, absl::Span<const double> x_lo
                             absl::Span<const double> x_upper, absl::Span<const double> u_lower,
                             absl::Span<const double> u_upper, absl::Span<const double> v_lower,
                             absl::Span<const double> v_upper, int samples = 200);
+
+// Verifies a model's declared lags (Dynamics::LinearLag) at `samples` random inputs inside
+// the box: f_i = K(x) (u_j - x_i) to rounding, K > 0, and K unchanged when x_i, u or v
+// change. Returns the first violation found (a wrong declaration would make the kernel
+// algorithms' exact transition, and with it their claims, wrong).
+absl::Status CheckLinearLags(const Dynamics& model, const BoundsBox& box, int samples = 200);
 
 }  // namespace viab
 

@@ -72,6 +72,9 @@ class HoldingDynamics : public Dynamics {
   bool affine_in_controls() const override { return model_->affine_in_controls(); }
   bool affine_in_disturbances() const override { return model_->affine_in_disturbances(); }
   int held_state(int control) const override { return model_->held_state(control); }
+  int LinearLag(int state, absl::Span<const double> x, double* rate) const override {
+    return model_->LinearLag(state, x, rate);
+  }
   bool has_constraint() const override { return model_->has_constraint(); }
   double Constraint(absl::Span<const double> x) const override { return model_->Constraint(x); }
   bool has_energy() const override { return model_->has_energy(); }

@@ -502,16 +502,18 @@ int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
   for (int i = 0; i < grid.dims(); ++i) {
     double lh = 0, lm = 0;
     for (int j = 0; j < grid.dims(); ++j) {
+      if (j == i && g.lag_control[i] >= 0) continue;  // an exact lag has no term of its own
       lh += g.bounds.bounds.state[i][j] * grid.spacing(j) / 2;
       lm += g.bounds.bounds.state[i][j] * g.bounds.bounds.speed[j] / 2;
     }
     // An interval control's own half-width is no excess: the window about its midpoint's
     // landing is the landing segment (solver.interval_controls).
-    const double interval = outer ? g.interval[i] * g.delta : 0.0;
-    std::printf("%-10s %10.4g %10.4g %12.4g %12.4g %10.3f %10.3f %8.3f\n",
+    const double interval = outer ? g.interval[i] * CommandTime(g, i, g.delta) : 0.0;
+    std::printf("%-10s %10.4g %10.4g %12.4g %12.4g %10.3f %10.3f %8.3f%s\n",
                 grid.axis(i).name.c_str(), grid.spacing(i), g.bounds.bounds.speed[i], lh, lm,
                 g.margin[i] / grid.spacing(i), (g.margin[i] - interval) / grid.spacing(i),
-                g.bounds.bounds.speed[i] * g.delta / grid.spacing(i));
+                g.bounds.bounds.speed[i] * g.delta / grid.spacing(i),
+                g.lag_control[i] >= 0 ? "  exact lag" : "");
   }
   std::printf(
       "(units: the axis' per second; margin, excess (the margin less an interval control's "

@@ -70,6 +70,13 @@ void ReducedAircraft::Evaluate(absl::Span<const double> x, absl::Span<const doub
   dx[6] = 100.0 * engine.total();  // eq. (31), %/s
 }
 
+int ReducedAircraft::LinearLag(int state, absl::Span<const double> x, double* rate) const {
+  if (state != 4 && state != 5) return -1;
+  const aircraft::ReferenceGains gains = Gains(x[0], x[1]);
+  *rate = state == 4 ? gains.k_alpha : gains.k_mu;
+  return state == 4 ? 0 : 2;
+}
+
 Structure ReducedAircraft::structure() const {
   Structure s;
   s.control.assign(7, std::vector<bool>(4, false));

@@ -43,6 +43,10 @@ class ReducedAircraft : public Dynamics {
     return control >= 0 && control < 4 ? kHeld[control] : -1;
   }
 
+  // alpha_K and mu_K are eq. (32)'s lags of alpha_K,c and mu_K,c, their K from the gain
+  // schedule at (h, V_K); delta_T is not (the engine's rate sees the airspeed and the wind).
+  int LinearLag(int state, absl::Span<const double> x, double* rate) const override;
+
   // Total energy height h + V_K^2 / (2 g0), m: kinetic, so that trading height for speed
   // leaves it alone and only thrust, drag and the wind change it.
   bool has_energy() const override { return true; }

@@ -151,6 +151,27 @@ int ReducedSubGame::held_state(int control) const {
   return -1;
 }
 
+int ReducedSubGame::LinearLag(int state, absl::Span<const double> x, double* rate) const {
+  if (state < 0 || state >= static_cast<int>(layout_.states.size())) return -1;
+  double xf[kFullStates] = {0};
+  bool owns_schedule[2] = {false, false};  // h, V_K
+  for (size_t r = 0; r < layout_.states.size(); ++r) {
+    xf[layout_.states[r]] = x[r];
+    if (layout_.states[r] < 2) owns_schedule[layout_.states[r]] = true;
+  }
+  if (!owns_schedule[0] || !owns_schedule[1]) return -1;
+  double k = 0;
+  const int control = full_->LinearLag(layout_.states[state], absl::MakeConstSpan(xf), &k);
+  if (control < 0) return -1;
+  for (size_t c = 0; c < layout_.controls.size(); ++c) {
+    if (layout_.controls[c] == control) {
+      *rate = k;
+      return static_cast<int>(c);
+    }
+  }
+  return -1;
+}
+
 absl::Status RegisterReducedSubGames(ModelRegistry& registry) {
   for (const SubGameLayout& layout : ReducedSubGameLayouts()) {
     RETURN_IF_ERROR(registry.Register(

@@ -61,6 +61,10 @@ class ReducedSubGame : public Dynamics {
   // The commands enter affinely (as in the 7-state model); a cooperative coupling does not.
   bool affine_in_controls() const override { return !cooperative_; }
   int held_state(int control) const override;
+  // The 7-state model's lags, where the sub-game owns the lag, its command and every state
+  // its rate K depends on (h, V_K): with K a coupling input the transition is no longer
+  // exact in the sub-game's own terms.
+  int LinearLag(int state, absl::Span<const double> x, double* rate) const override;
 
   bool cooperative() const { return cooperative_; }
   const SubGameLayout& layout() const { return layout_; }

@@ -49,6 +49,11 @@ class SlabModel : public Dynamics {
   }
   bool affine_in_controls() const override { return model_->affine_in_controls(); }
   bool affine_in_disturbances() const override { return model_->affine_in_disturbances(); }
+  int held_state(int control) const override { return model_->held_state(control); }
+  int LinearLag(int state, absl::Span<const double> x, double* rate) const override {
+    std::array<double, kMaxStates> snapped;
+    return model_->LinearLag(state, Snap(x, snapped), rate);
+  }
   bool has_constraint() const override { return true; }
   double Constraint(absl::Span<const double> x) const override {
     std::array<double, kMaxStates> snapped;

@@ -309,6 +309,25 @@ namespace {
 // seed would only see the estimate's own 2,000 points again) and a quarter of it at the box's
 // corners and a quarter on its faces (where the aircraft's |f| peaks), must not find a larger
 // value anywhere (else the soundness claims' constants would be too small).
+// alpha_K and mu_K are declared eq. (32)'s lags (the kernel algorithms move them by their
+// exact transition): f = K (u - x) at random points of Table 1's box, K independent of them.
+TEST(ReducedModelTest, LagsAreExactlyLinear) {
+  absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<Problem> p = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(p.ok()) << p.status();
+  const BoundsBox box = BoxOf(p->grid, p->controls, p->disturbances);
+  const absl::Status s = CheckLinearLags(*p->model, box, 500);
+  EXPECT_TRUE(s.ok()) << s;
+  std::vector<double> x(7, 0.0);
+  x[0] = 10000, x[1] = 200;
+  double k = 0;
+  EXPECT_EQ(p->model->LinearLag(4, x, &k), 0);  // alpha_K, alpha_K,c
+  EXPECT_GT(k, 0.5);
+  EXPECT_EQ(p->model->LinearLag(5, x, &k), 2);   // mu_K, mu_K,c
+  EXPECT_EQ(p->model->LinearLag(6, x, &k), -1);  // delta_T sees the airspeed too
+}
+
 TEST(ReducedModelTest, EstimatedBoundsCoverADenserSample) {
   absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
   ASSERT_TRUE(spec.ok()) << spec.status();

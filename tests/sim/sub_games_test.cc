@@ -128,6 +128,16 @@ TEST(SubGamesTest, DeclaredStructureHolds) {
       const absl::Status s = CheckStructure(*g, xl, xh, ul, uh, vl, vh, 300);
       EXPECT_TRUE(s.ok()) << layout.name << (cooperative ? " cooperative: " : " adversarial: ")
                           << s;
+      // Its exact lags (where it owns the lag and the gain schedule's h and V_K) hold too.
+      const absl::Status lags = CheckLinearLags(*g, BoundsBox{xl, xh, ul, uh, vl, vh}, 300);
+      EXPECT_TRUE(lags.ok()) << layout.name << ": " << lags;
+      int declared = 0;
+      for (size_t r = 0; r < layout.states.size(); ++r) {
+        double rate = 0;
+        declared += g->LinearLag(static_cast<int>(r), xl, &rate) >= 0;
+      }
+      // longitudinal: alpha_K; fast, lateral, energy: the schedule's h or V_K is a coupling.
+      EXPECT_EQ(declared, layout.name == "reduced_longitudinal" ? 1 : 0) << layout.name;
       // The commands hold their own lags as in the 7-state model.
       for (size_t c = 0; c < layout.controls.size(); ++c) {
         const int held = g->held_state(static_cast<int>(c));
