@@ -261,11 +261,27 @@ class ClientImpl : public ViabClient {
   }
 
   absl::StatusOr<std::vector<v1::Job>> ListJobs() override {
-    v1::ListJobsResponse response;
+    std::vector<v1::Job> jobs;
+    v1::ListJobsRequest request;
+    do {
+      v1::ListJobsResponse response;
+      auto ctx = Context(true);
+      grpc::Status s = solves_->ListJobs(ctx.get(), request, &response);
+      if (!s.ok()) return FromGrpc(s);
+      jobs.insert(jobs.end(), response.jobs().begin(), response.jobs().end());
+      request.set_page_token(response.next_page_token());
+    } while (!request.page_token().empty());
+    return jobs;
+  }
+
+  absl::Status DeleteJob(const std::string& id) override {
+    v1::DeleteJobRequest request;
+    request.set_id(id);
+    v1::DeleteJobResponse response;
     auto ctx = Context(true);
-    grpc::Status s = solves_->ListJobs(ctx.get(), {}, &response);
+    grpc::Status s = solves_->DeleteJob(ctx.get(), request, &response);
     if (!s.ok()) return FromGrpc(s);
-    return std::vector<v1::Job>(response.jobs().begin(), response.jobs().end());
+    return absl::OkStatus();
   }
 
   absl::StatusOr<v1::Job> CancelJob(const std::string& id) override {

@@ -106,8 +106,11 @@ class ViabClient {
   virtual absl::StatusOr<v1::Job> SubmitSolve(const v1::ProblemSpec& spec,
                                               const std::string& name = "") = 0;
   virtual absl::StatusOr<v1::Job> GetJob(const std::string& id) = 0;
+  // Every job, page after page (ListJobs answers at most a page a call).
   virtual absl::StatusOr<std::vector<v1::Job>> ListJobs() = 0;
   virtual absl::StatusOr<v1::Job> CancelJob(const std::string& id) = 0;
+  // Removes a finished job (its kernel stays); FAILED_PRECONDITION while it runs.
+  virtual absl::Status DeleteJob(const std::string& id) = 0;
   // Streams the job's progress to on_update until it ends; returns its final snapshot.
   virtual absl::StatusOr<v1::Job> WatchJob(
       const std::string& id, const std::function<void(const v1::Job&)>& on_update) = 0;

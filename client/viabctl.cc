@@ -5,7 +5,8 @@
 //     health | kernels | info NAME | delete NAME
 //     value NAME --at AXIS=V ... | feedback NAME --at AXIS=V ... [--tau S]
 //     slice NAME --x AXIS --y AXIS [--at AXIS=V ...] --png OUT | download NAME -o FILE
-//     solve SPEC.json [--name N] [--wait] | jobs | job ID | watch ID | cancel ID
+//     solve SPEC.json [--name N] [--wait] | jobs | job ID | watch ID | cancel ID |
+//     delete-job ID
 #include <unistd.h>
 
 #include <cctype>
@@ -221,7 +222,7 @@ struct CliOptions {
 // The subcommands, kept to ask which one was parsed.
 struct Subcommands {
   CLI::App *health, *kernels, *info, *del, *value, *feedback, *slice, *download, *solve, *jobs,
-      *job, *watch, *cancel;
+      *job, *watch, *cancel, *delete_job;
 };
 
 // The flags before the subcommand: how to reach the server, and the output form.
@@ -303,6 +304,10 @@ Subcommands DeclareCli(CLI::App& app, CliOptions& o) {
   cmd.job = AddSubcommandOn(app, "job", "one job", "id", o.id);
   cmd.watch = AddSubcommandOn(app, "watch", "follow a job until it ends", "id", o.id);
   cmd.cancel = AddSubcommandOn(app, "cancel", "cancel a job (token)", "id", o.id);
+  cmd.delete_job = AddSubcommandOn(app, "delete-job",
+                                   "remove a finished job from the job table (token; its kernel "
+                                   "stays)",
+                                   "id", o.id);
   return cmd;
 }
 
@@ -487,7 +492,7 @@ absl::StatusOr<v1::ProblemSpec> ReadSpec(const std::string& path) {
   return spec;
 }
 
-// solve, jobs, job, watch and cancel: the jobs.
+// solve, jobs, job, watch, cancel and delete-job: the jobs.
 absl::StatusOr<int> RunJobCommand(ViabClient& c, const Subcommands& cmd, const CliOptions& o) {
   if (cmd.solve->parsed()) {
     ASSIGN_OR_RETURN(v1::ProblemSpec spec, ReadSpec(o.spec_path));
@@ -514,6 +519,11 @@ absl::StatusOr<int> RunJobCommand(ViabClient& c, const Subcommands& cmd, const C
     return 0;
   }
   if (cmd.watch->parsed()) return WatchUntilDone(c, o.id);
+  if (cmd.delete_job->parsed()) {
+    RETURN_IF_ERROR(c.DeleteJob(o.id));
+    std::printf(g_json ? "{\"deleted_job\": \"%s\"}\n" : "deleted job %s\n", o.id.c_str());
+    return 0;
+  }
   ASSIGN_OR_RETURN(v1::Job j, cmd.job->parsed() ? c.GetJob(o.id) : c.CancelJob(o.id));
   std::printf("%s\n", g_json ? ToJson(j).c_str() : JobLine(j).c_str());
   return 0;
@@ -531,7 +541,7 @@ absl::StatusOr<int> RunCommand(const Subcommands& cmd, const CliOptions& o) {
   if (cmd.slice->parsed()) return RunSlice(c, o);
   if (cmd.download->parsed()) return RunDownload(c, o);
   if (cmd.solve->parsed() || cmd.jobs->parsed() || cmd.job->parsed() || cmd.watch->parsed() ||
-      cmd.cancel->parsed()) {
+      cmd.cancel->parsed() || cmd.delete_job->parsed()) {
     return RunJobCommand(c, cmd, o);
   }
   // Unreachable while require_subcommand(1) holds: a usage error, as CLI11 would report it.

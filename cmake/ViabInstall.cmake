@@ -9,7 +9,7 @@
 #   share/viab/proto/viab/v1/*.proto       the API (protoc -I PREFIX/share/viab/proto ...)
 #   share/viab/examples/*.json             problem specs
 #   lib/systemd/system/viabd.service       ExecStart = PREFIX/bin/viabd (written at install time)
-#   share/doc/viab/                        README.md, DEVELOPERS.md, docs/
+#   share/doc/viab/                        README.md, DEVELOPERS.md, docs/, copyright
 # systemd looks for units in /usr/lib/systemd/system and /usr/local/lib/systemd/system, so
 # the unit is found under either prefix. docs/deployment.md, "Install and the Debian package".
 include(GNUInstallDirs)
@@ -26,6 +26,8 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/DEVELOPERS.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+# Debian policy 12.5: every package has /usr/share/doc/PACKAGE/copyright.
+install(FILES ${PROJECT_SOURCE_DIR}/deploy/debian/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # The unit of deploy/systemd names /usr/bin/viabd (the package's path). Its ExecStart is
 # rewritten at install time, when the prefix is known (cmake --install --prefix and CPack set
@@ -61,10 +63,11 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # viab_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-# The Python client (client/python, lib/python3/dist-packages/viab) needs these; the binaries
-# do not.
-set(CPACK_DEBIAN_PACKAGE_SUGGESTS
-    "python3-grpcio, python3-protobuf, python3-h5py, python3-matplotlib")
+# The Python client (client/python, lib/python3/dist-packages/viab) imports grpcio and
+# protobuf: Recommends (apt installs them by default; the binaries do not need them). h5py and
+# matplotlib only for its examples (plot_slice.py, local kernel files): Suggests.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-grpcio, python3-protobuf")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-h5py, python3-matplotlib")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 include(CPack)

@@ -80,6 +80,11 @@ grpc::Status GrpcSolveService::ListJobs(grpc::ServerContext* c, const v1::ListJo
                                         v1::ListJobsResponse* response) {
   return impl_->ListJobs(GrpcCall(c), request, response);
 }
+grpc::Status GrpcSolveService::DeleteJob(grpc::ServerContext* c,
+                                         const v1::DeleteJobRequest* request,
+                                         v1::DeleteJobResponse* response) {
+  return impl_->DeleteJob(GrpcCall(c), request, response);
+}
 
 // Health.
 

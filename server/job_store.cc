@@ -158,6 +158,15 @@ absl::Status JobStore::Update(const JobRecord& r) {
   return absl::OkStatus();
 }
 
+absl::Status JobStore::Delete(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement st(db_, "DELETE FROM jobs WHERE id = ?");
+  if (!st.ok()) return DbError(db_, "delete");
+  sqlite3_bind_int64(st.get(), 1, std::stoll(id));
+  if (sqlite3_step(st.get()) != SQLITE_DONE) return DbError(db_, "delete");
+  return absl::OkStatus();
+}
+
 absl::StatusOr<std::vector<JobRecord>> JobStore::List() {
   std::lock_guard<std::mutex> lock(mu_);
   Statement st(db_,

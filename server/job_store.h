@@ -34,6 +34,8 @@ class JobStore {
   // Assigns job.id (the row id) and stores the row.
   absl::Status Insert(JobRecord& record);
   absl::Status Update(const JobRecord& record);
+  // Removes the row of job `id` (a decimal row id); no row is not an error.
+  absl::Status Delete(const std::string& id);
   absl::StatusOr<std::vector<JobRecord>> List();
   // The next inserted row gets an id above `id` (an empty table started after a lost one
   // must not reuse the ids of the job files still in STORE/.jobs/).

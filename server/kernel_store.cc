@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_replace.h"
+#include "base/echo.h"
 #include "base/file.h"
 #include "base/status_macros.h"
 #include "server/log.h"
@@ -27,6 +29,16 @@ FileStamp StampOf(const fs::path& p) {
 
 }  // namespace
 
+std::string KernelStore::Redact(absl::string_view message) const {
+  std::error_code ec;
+  const std::string absolute = fs::absolute(dir_, ec).lexically_normal().string();
+  std::string out(message);
+  for (const std::string& d : {absolute, dir_}) {
+    if (!d.empty() && d != "STORE") out = absl::StrReplaceAll(out, {{d, "STORE"}});
+  }
+  return out;
+}
+
 absl::Status ValidateKernelName(const std::string& name) {
   if (name.empty()) return absl::InvalidArgumentError("name: required");
   if (name.size() > 128) return absl::InvalidArgumentError("name: longer than 128 characters");
@@ -35,8 +47,8 @@ absl::Status ValidateKernelName(const std::string& name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '_' || c == '-' || c == '.';
     if (!ok) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("name '", name, "': only letters, digits, '_', '-' and '.' are allowed"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "name '", base::Echo(name), "': only letters, digits, '_', '-' and '.' are allowed"));
     }
   }
   return absl::OkStatus();
@@ -176,7 +188,7 @@ absl::StatusOr<std::shared_ptr<const LoadedKernel>> KernelStore::Get(
   std::lock_guard<std::mutex> lock(mu_);
   auto it = kernels_.find(name);
   if (it == kernels_.end())
-    return absl::NotFoundError(absl::StrCat("kernel '", name, "': not found"));
+    return absl::NotFoundError(absl::StrCat("kernel '", base::Echo(name), "': not found"));
   return it->second;
 }
 
@@ -244,7 +256,7 @@ absl::Status KernelStore::Delete(const std::string& name) {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = kernels_.find(name);
     if (it == kernels_.end()) {
-      return absl::NotFoundError(absl::StrCat("kernel '", name, "': not found"));
+      return absl::NotFoundError(absl::StrCat("kernel '", base::Echo(name), "': not found"));
     }
     old = std::move(it->second);
     kernels_.erase(it);

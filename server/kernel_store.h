@@ -16,6 +16,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "solver/dynamics.h"
 #include "solver/kernel.h"
 
@@ -56,6 +57,9 @@ class KernelStore {
       : dir_(std::move(dir)), registry_(registry) {}
 
   const std::string& dir() const { return dir_; }
+  // `message` with the store's directory replaced by "STORE": what a client is told never
+  // says where the server keeps its files.
+  std::string Redact(absl::string_view message) const;
   // The models the store's kernels (and the server's solves) are built with.
   const ModelRegistry& registry() const { return registry_; }
   std::string PathOf(const std::string& name) const;

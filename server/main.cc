@@ -6,12 +6,13 @@
 //         [--tls-cert PEM --tls-key PEM]
 //         [--max-batch 4096] [--checkpoint-every 30] [--max-pollers 16] [--rescan-every 5]
 //         [--solve-nice 10] [--port-file FILE] [--log-format text|json]
-//         [--metrics-listen 127.0.0.1:9464]
+//         [--metrics-listen 127.0.0.1:9464] [--max-job-memory-mib RAM]
 //         [--launcher in-process|mpirun [--mpi-ranks 2] [--mpirun PATH] [--mpirun-args "ARGS"]
 //          [--viabsolve PATH]]
 //
 // SIGTERM / SIGINT drain: running jobs checkpoint, calls in flight finish (5 s grace), exit 0.
 #include <pthread.h>
+#include <unistd.h>
 
 #include <csignal>
 #include <cstdio>
@@ -52,6 +53,13 @@ absl::Status RegisterModels(ModelRegistry& models) {
     RETURN_IF_ERROR(s);
   }
   return absl::OkStatus();
+}
+
+// The machine's RAM in MiB (0 when unknown): the default cap of a job's memory budget.
+uint64_t MachineMemoryMib() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page_size <= 0) return 0;
+  return static_cast<uint64_t>(pages) * static_cast<uint64_t>(page_size) >> 20;
 }
 
 // What is served, to whom, and how the server reports.
@@ -97,6 +105,11 @@ void DeclareServingFlags(CLI::App& app, Flags& f) {
       ->capture_default_str();
   app.add_option("--metrics-listen", o.metrics_listen,
                  "serve Prometheus metrics on http://HOST:PORT/metrics (default: off)");
+  o.max_job_memory_mib = MachineMemoryMib();
+  app.add_option("--max-job-memory-mib", o.max_job_memory_mib,
+                 "largest solver.memory_budget_mib a job may ask for (default: this machine's "
+                 "RAM; 0: no cap)")
+      ->capture_default_str();
 }
 
 // How a job's solve runs. Declared after the serving flags: --help lists them in this order.

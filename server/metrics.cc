@@ -200,11 +200,25 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
       : metrics_(metrics), method_(method), start_(std::chrono::steady_clock::now()) {}
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
-    if (methods->QueryInterceptionHookPoint(
-            grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
+    using grpc::experimental::InterceptionHookPoints;
+    // A handler that returned OK with an answer gRPC cannot send (it does not serialise, or it
+    // is over the send limit) reaches the client as an error: count that, not the OK.
+    if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_MESSAGE)) {
+      if (!methods->GetSendMessageStatus()) {
+        send_failure_ = grpc::StatusCode::INTERNAL;
+      } else if (const grpc::ByteBuffer* buffer = methods->GetSerializedSendMessage();
+                 buffer != nullptr && buffer->Length() > kMaxMessageBytes) {
+        send_failure_ = grpc::StatusCode::RESOURCE_EXHAUSTED;
+      }
+    }
+    if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_STATUS)) {
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-      metrics_->RecordCall(method_, methods->GetSendStatus().error_code(), seconds);
+      grpc::StatusCode code = methods->GetSendStatus().error_code();
+      if (code == grpc::StatusCode::OK && send_failure_ != grpc::StatusCode::OK) {
+        code = send_failure_;
+      }
+      metrics_->RecordCall(method_, code, seconds);
     }
     methods->Proceed();
   }
@@ -213,6 +227,7 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
   Metrics* const metrics_;
   Metrics::Method* const method_;
   const std::chrono::steady_clock::time_point start_;
+  grpc::StatusCode send_failure_ = grpc::StatusCode::OK;
 };
 
 class MetricsInterceptorFactoryImpl final

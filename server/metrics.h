@@ -11,6 +11,7 @@
 #define VIAB_SERVER_METRICS_H_
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -22,6 +23,10 @@
 #include "grpcpp/support/server_interceptor.h"
 
 namespace viab::server {
+
+// viabd's gRPC message limit, received and sent (server.cc sets it; the metrics count an
+// answer over it as the RESOURCE_EXHAUSTED the client gets).
+constexpr size_t kMaxMessageBytes = size_t{64} << 20;
 
 class Metrics {
  public:

@@ -102,6 +102,25 @@ std::string UtcStamp() {
 // starts. Any other failure (disk full, permissions) refuses the start with the file left alone.
 absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem::path& jobs_dir) {
   const std::string path = (jobs_dir / "jobs.db").string();
+  // SQLite takes an empty file for an empty database: a job table truncated to nothing (a full
+  // disk, a bad copy, a restore gone wrong) would start as if there had never been a job.
+  std::error_code size_ec;
+  if (std::filesystem::exists(path, size_ec) && std::filesystem::file_size(path, size_ec) == 0 &&
+      !size_ec) {
+    const int64_t last_id = LargestJobFileId(jobs_dir);
+    LogError("job_database_empty",
+             absl::StrCat(path,
+                          ": the job database is an empty file (0 bytes): starting an empty job "
+                          "table; if it held jobs, they are lost (restore it from a backup, "
+                          "with viabd stopped)",
+                          last_id > 0 ? absl::StrCat("; job files up to id ", last_id,
+                                                     " remain in ", jobs_dir.string())
+                                      : ""),
+             {{"path", path}, {"next_job_id", last_id + 1}});
+    ASSIGN_OR_RETURN(std::unique_ptr<JobStore> fresh, JobStore::Open(path));
+    if (last_id > 0) RETURN_IF_ERROR(fresh->StartIdsAfter(last_id));
+    return fresh;
+  }
   absl::StatusOr<std::unique_ptr<JobStore>> db = JobStore::Open(path);
   if (db.ok() || db.status().code() != absl::StatusCode::kDataLoss) return db;
   std::string aside = absl::StrCat(path, ".corrupt-", UtcStamp());
@@ -138,6 +157,15 @@ absl::StatusOr<std::unique_ptr<JobStore>> OpenJobDatabase(const std::filesystem:
 // Refuses what would open every mutation to the network, warns about a token sent in clear.
 // Checked before the store is touched, like every flag.
 absl::Status CheckExposure(const ServerOptions& options) {
+  // The metrics carry no secrets and change nothing, but they tell whoever reaches the port
+  // what is served and how busy the server is.
+  if (!options.metrics_listen.empty() && !IsLoopbackListen(options.metrics_listen)) {
+    LogWarn("metrics_beyond_loopback",
+            absl::StrCat("--metrics-listen ", options.metrics_listen,
+                         ": not a loopback address: whoever reaches the port reads the metrics "
+                         "(kernels, jobs, call rates); they are served without token or TLS"),
+            {{"metrics_listen", options.metrics_listen}});
+  }
   if (IsLoopbackListen(options.listen)) return absl::OkStatus();
   const bool tls = !options.tls_cert.empty();
   if (options.token.empty()) {
@@ -225,6 +253,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   so.threads = options.threads;
   so.checkpoint_seconds = options.checkpoint_seconds;
   so.nice = options.solve_nice;
+  so.max_job_memory_mib = options.max_job_memory_mib;
   s->manager_ =
       std::make_unique<SolveManager>(s->kernels_.get(), s->jobs_.get(), so, std::move(launcher));
   RETURN_IF_ERROR(s->manager_->Recover());
@@ -295,8 +324,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   builder.AddListeningPort(options.listen, creds, &s->port_);
-  builder.SetMaxReceiveMessageSize(64 << 20);
-  builder.SetMaxSendMessageSize(64 << 20);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(kMaxMessageBytes));
+  builder.SetMaxSendMessageSize(static_cast<int>(kMaxMessageBytes));
   // The synchronous server's default of 2 pollers makes every burst of concurrent calls
   // spawn and retire threads; keeping up to max_pollers alive measured 30-50 % more unary
   // Feedback throughput with 16 clients on 2 cores (docs/performance.md).

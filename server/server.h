@@ -40,6 +40,9 @@ struct ServerOptions {
   bool allow_unauthenticated = false;
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
+  // The largest memory budget a job may ask for (solver.memory_budget_mib), MiB; 0: no cap.
+  // viabd's default: the machine's RAM.
+  uint64_t max_job_memory_mib = 0;
   // The models kernels and solves are built with (required; the caller's, e.g. viabd's main
   // registers the example and aircraft models). Must outlive the server.
   const ModelRegistry* models = nullptr;

@@ -7,7 +7,9 @@
 #include <optional>
 #include <thread>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "base/echo.h"
 #include "base/status_macros.h"
 #include "server/log.h"
 #include "server/sealed_file.h"
@@ -23,6 +25,9 @@ namespace {
 constexpr int kCancelCheckEvery = 64;
 // Candidate combinations (u times v) one feedback query may ask for.
 constexpr int64_t kMaxCombinations = int64_t{1} << 20;
+// Model evaluations one Feedback call may need in all (each query's at most
+// kMaxFeedbackEvaluations, solver/feedback.h).
+constexpr int64_t kMaxFeedbackCallEvaluations = int64_t{1} << 30;
 
 grpc::Status Stopped(const Call& call) {
   if (call.DeadlinePassed()) {
@@ -61,12 +66,13 @@ absl::StatusOr<std::optional<CandidateSet>> ReadCandidates(
     const v1::CandidateValues& c = given[j];
     const std::string f = absl::StrCat(field, "[", j, "]");
     if (!c.name().empty() && c.name() != vars[j].name) {
-      return absl::InvalidArgumentError(absl::StrCat(f, ".name: component ", j, " is '",
-                                                     vars[j].name, "', got '", c.name(), "'"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          f, ".name: component ", j, " is '", vars[j].name, "', got '", base::Echo(c.name()), "'"));
     }
     if (!c.unit().empty() && c.unit() != vars[j].unit) {
       return absl::InvalidArgumentError(absl::StrCat(f, ".unit: must be the model's unit '",
-                                                     vars[j].unit, "', got '", c.unit(), "'"));
+                                                     vars[j].unit, "', got '", base::Echo(c.unit()),
+                                                     "'"));
     }
     if (c.values().empty()) return absl::InvalidArgumentError(absl::StrCat(f, ".values: empty"));
     for (int k = 0; k < c.values_size(); ++k) {
@@ -129,8 +135,14 @@ Authorizer::Result Authorizer::Check(const Call& call) const {
                          "this call needs 'authorization: Bearer TOKEN' metadata"),
             "missing"};
   }
-  const std::string& given = *authorization;
-  const std::string expected = "Bearer " + token_;
+  std::string given = *authorization;
+  // The auth scheme is case-insensitive (RFC 7235, 2.1): "bearer" and "BEARER" are "Bearer".
+  constexpr absl::string_view kScheme = "Bearer ";
+  if (given.size() >= kScheme.size() &&
+      absl::EqualsIgnoreCase(absl::string_view(given).substr(0, kScheme.size()), kScheme)) {
+    given.replace(0, kScheme.size(), kScheme.data(), kScheme.size());
+  }
+  const std::string expected = absl::StrCat(kScheme, token_);
   // Constant-time comparison: the time taken must not tell how much of the token matched.
   unsigned char diff = given.size() == expected.size() ? 0 : 1;
   for (size_t i = 0; i < given.size() && i < expected.size(); ++i) diff |= given[i] ^ expected[i];
@@ -278,8 +290,17 @@ absl::Status KernelServiceImpl::DoFeedback(const Call& call, const v1::FeedbackR
   const LoadedKernel& l = *lk;
   const int dims = l.kernel.grid.dims();
   response->set_tag(request.tag());
+  // The whole batch is read and checked first (a bad query fails the call before any work),
+  // and its work is bounded: per query by ComputeFeedback, per call here.
+  struct Query {
+    std::optional<CandidateSet> u, v;
+    std::optional<FeedbackPolicy> policy;
+  };
+  std::vector<Query> queries(static_cast<size_t>(request.queries_size()));
+  int64_t work = 0;
   for (int i = 0; i < request.queries_size(); ++i) {
     const v1::FeedbackQuery& q = request.queries(i);
+    Query& parsed = queries[static_cast<size_t>(i)];
     const std::string field = absl::StrCat("queries[", i, "]");
     if (absl::Status s = CheckState(q.state(), dims, field + ".state", request.kernel()); !s.ok()) {
       return s;
@@ -288,31 +309,42 @@ absl::Status KernelServiceImpl::DoFeedback(const Call& call, const v1::FeedbackR
       return absl::InvalidArgumentError(
           absl::StrCat(field, ".tau: must be a finite number > 0 (s), got ", q.tau()));
     }
-  }
-  for (int i = 0; i < request.queries_size(); ++i) {
-    if (i % kCancelCheckEvery == kCancelCheckEvery - 1 && call.IsCancelled()) {
-      return absl::CancelledError("call cancelled");
-    }
-    const v1::FeedbackQuery& q = request.queries(i);
-    const std::string field = absl::StrCat("queries[", i, "]");
-    ASSIGN_OR_RETURN(std::optional<CandidateSet> u,
+    ASSIGN_OR_RETURN(parsed.u,
                      ReadCandidates(q.controls(), l.model->controls(), field + ".controls"));
-    ASSIGN_OR_RETURN(
-        std::optional<CandidateSet> v,
-        ReadCandidates(q.disturbances(), l.model->disturbances(), field + ".disturbances"));
-    std::optional<FeedbackPolicy> policy;
+    ASSIGN_OR_RETURN(parsed.v, ReadCandidates(q.disturbances(), l.model->disturbances(),
+                                              field + ".disturbances"));
     if (q.has_policy()) {
       absl::StatusOr<FeedbackPolicy> p = FeedbackPolicyFromProto(q.policy());
       if (!p.ok()) {
         return absl::Status(p.status().code(), absl::StrCat(field, ".", p.status().message()));
       }
-      policy = *std::move(p);
+      parsed.policy = *std::move(p);
     }
-    absl::StatusOr<FeedbackResult> r =
-        ComputeFeedback(l.kernel, *l.model, q.state().x(), q.tau(), u ? &*u : nullptr,
-                        v ? &*v : nullptr, policy ? &*policy : nullptr);
+    static const FeedbackPolicy kPlain;
+    work += std::min(kMaxFeedbackEvaluations,
+                     FeedbackWork(parsed.u ? *parsed.u : l.kernel.controls,
+                                  parsed.v ? *parsed.v : l.kernel.disturbances,
+                                  parsed.policy ? *parsed.policy : kPlain, q.tau()));
+    if (work > kMaxFeedbackCallEvaluations) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("queries: the first ", i + 1, " queries need ", work,
+                       " model evaluations, over the limit of ", kMaxFeedbackCallEvaluations,
+                       " for one call (split the batch, or shorten policy.lookahead_s)"));
+    }
+  }
+  // The call's cancellation and deadline, polled inside each decision: a client that gave up
+  // must not keep a core busy.
+  const FeedbackStop stop = [&call] { return call.IsCancelled() || call.DeadlinePassed(); };
+  for (int i = 0; i < request.queries_size(); ++i) {
+    if (stop()) return absl::CancelledError("call cancelled");
+    const v1::FeedbackQuery& q = request.queries(i);
+    const Query& parsed = queries[static_cast<size_t>(i)];
+    const std::string field = absl::StrCat("queries[", i, "]");
+    absl::StatusOr<FeedbackResult> r = ComputeFeedback(
+        l.kernel, *l.model, q.state().x(), q.tau(), parsed.u ? &*parsed.u : nullptr,
+        parsed.v ? &*parsed.v : nullptr, parsed.policy ? &*parsed.policy : nullptr, stop);
     if (!r.ok()) {
-      return absl::Status(r.status().code(), absl::StrCat(field, ": ", r.status().message()));
+      return absl::Status(r.status().code(), absl::StrCat(field, ".", r.status().message()));
     }
     v1::FeedbackResult* out = response->add_results();
     out->mutable_u()->Add(r->u.begin(), r->u.end());
@@ -367,7 +399,7 @@ grpc::Status KernelServiceImpl::GetSlice(const Call&, const v1::GetSliceRequest*
   for (const auto& [name, value] : request->at()) {
     if (!std::isfinite(value)) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                          absl::StrCat("at[", name, "]: must be finite"));
+                          absl::StrCat("at[", base::Echo(name), "]: must be finite"));
     }
     fixed[name] = value;
   }
@@ -403,8 +435,9 @@ grpc::Status KernelServiceImpl::Download(const Call& call, const v1::DownloadReq
   // a download that only fails when opened.
   absl::StatusOr<SealedFile> file = SealedFile::Open((*lk)->path);
   if (!file.ok()) {
-    return ToGrpc(absl::Status(file.status().code(), absl::StrCat("kernel '", request->kernel(),
-                                                                  "': ", file.status().message())));
+    return ToGrpc(absl::Status(file.status().code(),
+                               absl::StrCat("kernel '", request->kernel(),
+                                            "': ", store_->Redact(file.status().message()))));
   }
   const auto stop = [&call] { return call.IsCancelled(); };
   absl::Status s = file->Verify(stop);
@@ -422,7 +455,7 @@ grpc::Status KernelServiceImpl::Download(const Call& call, const v1::DownloadReq
         stop);
   }
   if (s.code() == absl::StatusCode::kCancelled) return Stopped(call);
-  return ToGrpc(s);
+  return ToGrpc(absl::Status(s.code(), store_->Redact(s.message())));
 }
 
 // SolveService.
@@ -492,10 +525,26 @@ grpc::Status SolveServiceImpl::CancelJob(const Call& call, const v1::CancelJobRe
   return result;
 }
 
-grpc::Status SolveServiceImpl::ListJobs(const Call&, const v1::ListJobsRequest*,
+grpc::Status SolveServiceImpl::ListJobs(const Call&, const v1::ListJobsRequest* request,
                                         v1::ListJobsResponse* response) {
-  for (v1::Job& j : manager_->List()) *response->add_jobs() = std::move(j);
+  absl::StatusOr<v1::ListJobsResponse> page =
+      manager_->ListPage(request->page_size(), request->page_token());
+  if (!page.ok()) return ToGrpc(page.status());
+  *response = *std::move(page);
   return grpc::Status::OK;
+}
+
+grpc::Status SolveServiceImpl::DeleteJob(const Call& call, const v1::DeleteJobRequest* request,
+                                         v1::DeleteJobResponse*) {
+  const Authorizer::Result auth = auth_->Check(call);
+  grpc::Status result = auth.status;
+  if (result.ok()) {
+    result = request->id().empty()
+                 ? grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "id: required")
+                 : ToGrpc(manager_->Delete(request->id()));
+  }
+  Audit(call, "viab.v1.SolveService/DeleteJob", auth, "", base::Echo(request->id()), result);
+  return result;
 }
 
 // Health.
@@ -513,7 +562,7 @@ grpc::Status HealthServiceImpl::Check(const Call&,
                                       HealthCheckResponse* response) {
   if (!KnownService(request->service())) {
     return grpc::Status(grpc::StatusCode::NOT_FOUND,
-                        absl::StrCat("service '", request->service(), "': unknown"));
+                        absl::StrCat("service '", base::Echo(request->service()), "': unknown"));
   }
   response->set_status(stopping_->load() ? HealthCheckResponse::NOT_SERVING
                                          : HealthCheckResponse::SERVING);

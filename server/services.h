@@ -44,7 +44,8 @@ class Call {
 template <typename T>
 using Writer = std::function<bool(const T&)>;
 
-// Mutating calls need "authorization: Bearer TOKEN" when the server has a token.
+// Mutating calls need "authorization: Bearer TOKEN" when the server has a token (the scheme's
+// name in any case, RFC 7235).
 class Authorizer {
  public:
   struct Result {
@@ -105,6 +106,7 @@ class SolveServiceImpl {
   grpc::Status WatchJob(const Call&, const v1::GetJobRequest*, const Writer<v1::Job>& write);
   grpc::Status CancelJob(const Call&, const v1::CancelJobRequest*, v1::Job*);
   grpc::Status ListJobs(const Call&, const v1::ListJobsRequest*, v1::ListJobsResponse*);
+  grpc::Status DeleteJob(const Call&, const v1::DeleteJobRequest*, v1::DeleteJobResponse*);
 
  private:
   SolveManager* const manager_;

@@ -9,8 +9,10 @@
 #include <filesystem>
 #include <optional>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "base/echo.h"
 #include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
@@ -38,17 +40,23 @@ void CopyProgress(const Progress& p, v1::JobProgress* out) {
   out->set_fraction_done(p.fraction_done);
 }
 
-// The spec as the server will solve it: the server's thread count where the spec has none.
-absl::StatusOr<v1::ProblemSpec> JobSpec(const std::string& spec_json, int threads) {
+// The spec as the server will solve it: the server's thread count where the spec has none,
+// and a memory budget no larger than the server's cap (0: none) where the spec has none.
+absl::StatusOr<v1::ProblemSpec> JobSpec(const std::string& spec_json, const SolveOptions& o) {
   absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(spec_json);
   if (!spec.ok()) return spec.status();
-  if (spec->solver().threads() == 0 && threads > 0) spec->mutable_solver()->set_threads(threads);
+  v1::SolverOptions* solver = spec->mutable_solver();
+  if (solver->threads() == 0 && o.threads > 0) solver->set_threads(o.threads);
+  if (solver->memory_budget_mib() == 0 && o.max_job_memory_mib > 0 &&
+      o.max_job_memory_mib < kDefaultMemoryBudgetMib) {
+    solver->set_memory_budget_mib(o.max_job_memory_mib);
+  }
   return spec;
 }
 
-absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, int threads,
+absl::StatusOr<Problem> BuildJobProblem(const std::string& spec_json, const SolveOptions& o,
                                         const ModelRegistry& registry) {
-  ASSIGN_OR_RETURN(v1::ProblemSpec spec, JobSpec(spec_json, threads));
+  ASSIGN_OR_RETURN(v1::ProblemSpec spec, JobSpec(spec_json, o));
   return BuildProblem(spec, registry);
 }
 
@@ -178,9 +186,21 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
     RETURN_IF_ERROR(ValidateKernelName(name));
   }
   const std::string json = SpecToJson(spec);
+  // The spec is stored in the job table, answered by every ListJobs and written into the
+  // kernel file: its size is bounded here.
+  if (json.size() > kMaxSpecJsonBytes) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "spec: its JSON has ", json.size(), " bytes, over the limit of ", kMaxSpecJsonBytes));
+  }
+  const uint64_t budget = spec.solver().memory_budget_mib();
+  if (options_.max_job_memory_mib > 0 && budget > options_.max_job_memory_mib) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "spec: solver.memory_budget_mib: ", budget, " MiB is over this server's limit of ",
+        options_.max_job_memory_mib, " MiB per job (viabd --max-job-memory-mib)"));
+  }
   // Every check BuildProblem makes (fields, units, the memory budget) happens here, before
   // the job exists, so a bad spec is the caller's error and never a FAILED job.
-  absl::StatusOr<Problem> problem = BuildJobProblem(json, options_.threads, kernels_->registry());
+  absl::StatusOr<Problem> problem = BuildJobProblem(json, options_, kernels_->registry());
   if (!problem.ok()) {
     // An unknown model is the spec's fault here, not a missing resource of the server.
     const absl::StatusCode code = problem.status().code() == absl::StatusCode::kNotFound
@@ -228,7 +248,8 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
 absl::StatusOr<v1::Job> SolveManager::Get(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = entries_.find(id);
-  if (it == entries_.end()) return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+  if (it == entries_.end())
+    return absl::NotFoundError(absl::StrCat("job '", base::Echo(id), "': not found"));
   return it->second->record.job;
 }
 
@@ -242,13 +263,79 @@ std::vector<v1::Job> SolveManager::List() const {
   return out;
 }
 
+absl::StatusOr<v1::ListJobsResponse> SolveManager::ListPage(uint32_t page_size,
+                                                            const std::string& page_token) const {
+  if (page_size > kMaxPageSize) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("page_size: at most ", kMaxPageSize, ", got ", page_size));
+  }
+  if (page_size == 0) page_size = kDefaultPageSize;
+  int64_t after = 0;
+  if (!page_token.empty() && (!absl::SimpleAtoi(page_token, &after) || after < 0)) {
+    return absl::InvalidArgumentError(absl::StrCat("page_token: '", base::Echo(page_token),
+                                                   "' is not one this server handed out"));
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  std::map<int64_t, const Entry*> by_id;  // entries_ is ordered by the id's text
+  for (const auto& [id, e] : entries_) {
+    const int64_t n = std::stoll(id);
+    if (n > after) by_id.emplace(n, e.get());
+  }
+  v1::ListJobsResponse out;
+  size_t bytes = 0;
+  for (auto it = by_id.begin(); it != by_id.end(); ++it) {
+    const v1::Job& job = it->second->record.job;
+    const size_t size = job.ByteSizeLong();
+    if (out.jobs_size() >= static_cast<int>(page_size) ||
+        (out.jobs_size() > 0 && bytes + size > kMaxPageBytes)) {
+      out.set_next_page_token(absl::StrCat(std::prev(it)->first));
+      break;
+    }
+    *out.add_jobs() = job;
+    bytes += size;
+  }
+  return out;
+}
+
+absl::Status SolveManager::Delete(const std::string& id) {
+  std::shared_ptr<Entry> e;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = entries_.find(id);
+    if (it == entries_.end()) {
+      return absl::NotFoundError(absl::StrCat("job '", base::Echo(id), "': not found"));
+    }
+    const v1::JobState state = it->second->record.job.state();
+    if (!IsFinal(state)) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", id, " is ", v1::JobState_Name(state), ": cancel it first (CancelJob)"));
+    }
+    e = it->second;
+  }
+  // The row first: a crash between the two leaves files the next start ignores, never a row
+  // whose files are gone.
+  RETURN_IF_ERROR(jobs_->Delete(id));
+  for (const std::string& path : JobFiles(id)) {
+    std::error_code ec;
+    fs::remove(path, ec);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    entries_.erase(id);
+  }
+  change_cv_.notify_all();
+  LogInfo("job_deleted", absl::StrCat("job ", id, " deleted"),
+          {{"job", id}, {"name", e->record.job.name()}});
+  return absl::OkStatus();
+}
+
 absl::StatusOr<v1::Job> SolveManager::Cancel(const std::string& id) {
   std::shared_ptr<Entry> e;
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = entries_.find(id);
     if (it == entries_.end()) {
-      return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+      return absl::NotFoundError(absl::StrCat("job '", base::Echo(id), "': not found"));
     }
     e = it->second;
     const v1::JobState state = e->record.job.state();
@@ -273,7 +360,8 @@ absl::StatusOr<v1::Job> SolveManager::WaitForChange(
     std::chrono::steady_clock::time_point deadline) const {
   std::unique_lock<std::mutex> lock(mu_);
   auto it = entries_.find(id);
-  if (it == entries_.end()) return absl::NotFoundError(absl::StrCat("job '", id, "': not found"));
+  if (it == entries_.end())
+    return absl::NotFoundError(absl::StrCat("job '", base::Echo(id), "': not found"));
   const std::shared_ptr<Entry> e = it->second;
   change_cv_.wait_until(lock, deadline, [&] {
     return e->version != *version || IsFinal(e->record.job.state()) || shutting_down_;
@@ -299,7 +387,7 @@ void SolveManager::Finish(const std::shared_ptr<Entry>& e, v1::JobState state,
   {
     std::lock_guard<std::mutex> lock(mu_);
     e->record.job.set_state(state);
-    e->record.job.set_error(error);
+    e->record.job.set_error(kernels_->Redact(error));  // the log line keeps the path
     if (IsFinal(state)) e->record.job.set_finished(Now());
     ++e->version;
   }
@@ -348,7 +436,7 @@ void SolveManager::Run(const std::shared_ptr<Entry>& e) {
   // it leaves the file (written atomically, so whole) and the old row.
   std::error_code exists_ec;
   if (fs::exists(CheckpointPath(id), exists_ec)) checkpoint_path = CheckpointPath(id);
-  absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, options_.threads);
+  absl::StatusOr<v1::ProblemSpec> spec = JobSpec(spec_json, options_);
   absl::StatusOr<Problem> problem =
       spec.ok() ? BuildProblem(*spec, kernels_->registry()) : spec.status();
   if (!problem.ok()) {

@@ -40,7 +40,13 @@ struct SolveOptions {
   double checkpoint_seconds = 30;  // between checkpoints of a running job
   int max_restarts = 3;
   int nice = 10;  // scheduling niceness of the solve threads (0: as the server)
+  // The largest solver.memory_budget_mib a job may ask for, and the budget of a job that asks
+  // for none when below the solver's default (0: no cap). viabd: --max-job-memory-mib.
+  uint64_t max_job_memory_mib = 0;
 };
+
+// The most bytes of a submitted spec's JSON (SubmitSolve refuses more, naming the limit).
+constexpr size_t kMaxSpecJsonBytes = size_t{256} << 10;
 
 bool IsFinal(v1::JobState s);
 
@@ -63,6 +69,17 @@ class SolveManager {
   absl::StatusOr<v1::Job> Submit(const v1::ProblemSpec& spec, const std::string& name);
   absl::StatusOr<v1::Job> Get(const std::string& id) const;
   std::vector<v1::Job> List() const;
+  // One page of List() (v1.ListJobsRequest's rules): jobs with ids after `page_token`, at most
+  // page_size of them (0: kDefaultPageSize, at most kMaxPageSize), and no more than
+  // kMaxPageBytes serialised (always at least one).
+  static constexpr uint32_t kDefaultPageSize = 100;
+  static constexpr uint32_t kMaxPageSize = 1000;
+  static constexpr size_t kMaxPageBytes = size_t{16} << 20;
+  absl::StatusOr<v1::ListJobsResponse> ListPage(uint32_t page_size,
+                                                const std::string& page_token) const;
+  // Removes a finished job: its row, its entry and its files in STORE/.jobs/ (never its
+  // kernel). NOT_FOUND, or FAILED_PRECONDITION while it is queued or running.
+  absl::Status Delete(const std::string& id);
   absl::StatusOr<v1::Job> Cancel(const std::string& id);
 
   // Blocks until the job changes after `*version` (or it is final, or `deadline`); returns

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "base/echo.h"
 
 namespace viab {
 
@@ -36,8 +37,9 @@ absl::StatusOr<std::unique_ptr<Dynamics>> ModelRegistry::Create(const std::strin
                                                                 const Parameters& params) const {
   const ModelEntry* entry = Find(name);
   if (entry == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "model: unknown model '", name, "'; registered: ", absl::StrJoin(Names(), ", ")));
+    return absl::InvalidArgumentError(
+        absl::StrCat("model: unknown model '", base::Echo(name),
+                     "'; registered: ", absl::StrJoin(Names(), ", ")));
   }
   return entry->factory(params);
 }
@@ -56,7 +58,7 @@ absl::StatusOr<Parameters> MergeParameters(const std::string& model, const Param
       std::vector<std::string> known;
       for (const auto& [k, v] : defaults) known.push_back(k);
       return absl::InvalidArgumentError(
-          absl::StrCat("parameters: model '", model, "' has no parameter '", key,
+          absl::StrCat("parameters: model '", model, "' has no parameter '", base::Echo(key),
                        "' (known: ", absl::StrJoin(known, ", "), ")"));
     }
     if (!std::isfinite(value)) {

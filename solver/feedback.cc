@@ -18,8 +18,8 @@ class Decision {
  public:
   Decision(const Kernel& kernel, const Dynamics& model, absl::Span<const double> x, double tau,
            const CandidateSet& controls, const CandidateSet& disturbances,
-           const FeedbackPolicy& policy)
-      : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau) {
+           const FeedbackPolicy& policy, const FeedbackStop& stop)
+      : kernel_(kernel), model_(model), x_(x.begin(), x.end()), tau_(tau), stop_(stop) {
     // Flat rows (one allocation each): plain feedback is the service's hot path.
     nu_ = model.controls().size();
     nv_ = model.disturbances().size();
@@ -50,6 +50,8 @@ class Decision {
   }
 
   size_t controls() const { return num_controls_; }
+  // Whether the caller's stop hook fired: every result since is incomplete.
+  bool stopped() const { return stopped_; }
   size_t disturbances() const { return num_disturbances_; }
   size_t game_disturbances() const { return static_cast<size_t>(game_disturbances_); }
   absl::Span<const double> control(size_t a) const {
@@ -67,6 +69,7 @@ class Decision {
     if (keep_points) first_.resize(nu * nw * n);
     for (size_t a = 0; a < nu; ++a) {
       for (size_t b = 0; b < nw; ++b) {
+        if (Tick()) return table;
         model_.Evaluate(x_, control(a), disturbance(b), absl::MakeSpan(f_));
         for (size_t i = 0; i < n; ++i) y_[i] = x_[i] + tau_ * f_[i];
         table[a * nw + b] = kernel_.Value(y_);
@@ -116,6 +119,7 @@ class Decision {
         y_ = x_;
       }
       for (; k < steps_; ++k) {
+        if (Tick()) return std::nullopt;
         model_.Evaluate(y_, u, disturbance(b), absl::MakeSpan(f_));
         for (size_t i = 0; i < y_.size(); ++i) y_[i] += tau_ * f_[i];
         value = kernel_.Value(y_);
@@ -141,10 +145,21 @@ class Decision {
   }
 
  private:
+  // One model evaluation more; polls the stop hook every kStopPollEvery of them.
+  bool Tick() {
+    static constexpr int kStopPollEvery = 256;
+    if (stopped_) return true;
+    if (stop_ && ++ticks_ % kStopPollEvery == 0 && stop_()) stopped_ = true;
+    return stopped_;
+  }
+
   const Kernel& kernel_;
   const Dynamics& model_;
   std::vector<double> x_;
   double tau_;
+  const FeedbackStop& stop_;
+  int64_t ticks_ = 0;
+  bool stopped_ = false;
   size_t nu_ = 0, nv_ = 0, num_controls_ = 0, num_disturbances_ = 0;
   std::vector<double> controls_, disturbances_;  // [a * nu_ + j], [b * nv_ + k]
   int64_t game_disturbances_ = 0;
@@ -237,9 +252,13 @@ v1::FeedbackPolicy FeedbackPolicyToProto(const FeedbackPolicy& in) {
 absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& p, const Dynamics& model) {
   auto finite_nonnegative = [](double x) { return std::isfinite(x) && x >= 0; };
   if (p.rule != FeedbackRule::kPlain && !(finite_nonnegative(p.lookahead) && p.lookahead > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("policy.lookahead: must be > 0 s for rule ",
+    return absl::InvalidArgumentError(absl::StrCat("policy.lookahead_s: must be > 0 s for rule ",
                                                    FeedbackRuleName(p.rule), ", got ",
                                                    p.lookahead));
+  }
+  if (!finite_nonnegative(p.lookahead)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy.lookahead_s: must be finite and >= 0 s, got ", p.lookahead));
   }
   if (!finite_nonnegative(p.screen_tolerance)) {
     return absl::InvalidArgumentError(
@@ -269,8 +288,16 @@ absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& p, const Dynamics& mod
         "one");
   }
   if (p.rule == FeedbackRule::kSafetyFilter) {
-    if (!std::isfinite(p.filter_margin) || !std::isfinite(p.filter_release) ||
-        !(p.filter_release >= p.filter_margin)) {
+    // A negative margin would let the nominal fly with its look-ahead outside the kernel.
+    if (!finite_nonnegative(p.filter_margin)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "policy.filter_margin: must be finite and >= 0 (V units), got ", p.filter_margin));
+    }
+    if (!finite_nonnegative(p.filter_release)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "policy.filter_release: must be finite and >= 0 (V units), got ", p.filter_release));
+    }
+    if (!(p.filter_release >= p.filter_margin)) {
       return absl::InvalidArgumentError(
           absl::StrCat("policy.filter_margin/filter_release: need finite margin <= release, got ",
                        p.filter_margin, " and ", p.filter_release));
@@ -295,11 +322,24 @@ absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& p, const Dynamics& mod
   return absl::OkStatus();
 }
 
+int64_t FeedbackWork(const CandidateSet& controls, const CandidateSet& disturbances,
+                     const FeedbackPolicy& policy, double tau) {
+  const double steps =
+      policy.rule == FeedbackRule::kPlain ? 1.0 : std::max(1.0, std::round(policy.lookahead / tau));
+  const double work =
+      static_cast<double>(controls.size()) *
+      static_cast<double>(disturbances.size() + (policy.extra_disturbance.empty() ? 0 : 1)) * steps;
+  constexpr double kSaturate = 9e18;
+  return work >= kSaturate || !std::isfinite(work) ? static_cast<int64_t>(kSaturate)
+                                                   : static_cast<int64_t>(work);
+}
+
 absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
                                                absl::Span<const double> x, double tau,
                                                const CandidateSet* controls,
                                                const CandidateSet* disturbances,
-                                               const FeedbackPolicy* policy) {
+                                               const FeedbackPolicy* policy,
+                                               const FeedbackStop& stop) {
   static const FeedbackPolicy kPlainPolicy;
   const FeedbackPolicy& p = policy ? *policy : kPlainPolicy;
   const CandidateSet& P = controls ? *controls : kernel.controls;
@@ -325,10 +365,24 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
                      Q.components()));
   }
   RETURN_IF_ERROR(ValidateFeedbackPolicy(p, model));
+  if (p.rule != FeedbackRule::kPlain && p.lookahead / tau > kMaxLookaheadSteps) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "policy.lookahead_s: ", p.lookahead, " s in steps of tau ", tau, " s is over ",
+        kMaxLookaheadSteps, " steps (lookahead_s / tau at most ", kMaxLookaheadSteps, ")"));
+  }
+  if (const int64_t work = FeedbackWork(P, Q, p, tau); work > kMaxFeedbackEvaluations) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        p.rule == FeedbackRule::kPlain ? "controls: " : "policy.lookahead_s: ", P.size(),
+        " controls x ", Q.size(), " disturbances",
+        p.rule == FeedbackRule::kPlain ? "" : " x the look-ahead's steps", " need ", work,
+        " model evaluations, over the limit of ", kMaxFeedbackEvaluations));
+  }
 
-  Decision d(kernel, model, x, tau, P, Q, p);
+  Decision d(kernel, model, x, tau, P, Q, p, stop);
+  const auto stopped = [] { return absl::CancelledError("feedback: stopped by the caller"); };
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
   const std::vector<double> table = d.Table(p.rule != FeedbackRule::kPlain);
+  if (d.stopped()) return stopped();
   auto at = [&](size_t a, size_t b) { return table[a * nw + b]; };
 
   FeedbackResult r;
@@ -348,6 +402,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       r.lookahead_max = r.minmax;
       chosen_ahead = std::move(ahead);
     }
+    if (d.stopped()) return stopped();
   }
   if (chosen.empty()) {
     std::vector<double> minmax(nu);
@@ -385,6 +440,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         aheads[a] = d.LookAhead(d.control(a), best_along + p.tie_tolerance, &winds, a, extra_only);
         if (aheads[a]) best_along = std::min(best_along, aheads[a]->worst_along());
       }
+      if (d.stopped()) return stopped();
       // Within tie_tolerance of the best along: within tie_tolerance of the lowest end, the
       // nearest to the nominal (the safety filter's least intervention; kLookahead's ties given
       // to a mission's command: V, the worst normalised distance, says nothing of the axes that
@@ -434,6 +490,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       r.lookahead_max = aheads[top]->worst_along();
       // Eq. (13)'s ties need the chosen command's look-ahead under every disturbance.
       chosen_ahead = extra_only ? d.LookAhead(d.control(top)) : aheads[top];
+      if (d.stopped()) return stopped();
     }
     chosen.assign(d.control(pick).begin(), d.control(pick).end());
     r.minmax = minmax[pick];

@@ -33,6 +33,8 @@
 #ifndef VIAB_SOLVER_FEEDBACK_H_
 #define VIAB_SOLVER_FEEDBACK_H_
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -85,8 +87,16 @@ struct FeedbackPolicy {
   bool lookahead_extra_only = false;
 };
 
+// The work one decision may take, whoever asks (a network client must not be able to keep a
+// core busy): a look-ahead takes at most kMaxLookaheadSteps Euler steps (lookahead_s / tau),
+// and a decision at most kMaxFeedbackEvaluations model evaluations (candidate pairs times
+// look-ahead steps; FeedbackWork). Above either, ComputeFeedback refuses the query
+// (INVALID_ARGUMENT naming lookahead_s or the candidates) before any work.
+constexpr int64_t kMaxLookaheadSteps = 10000;
+constexpr int64_t kMaxFeedbackEvaluations = int64_t{1} << 24;
+
 // Checks the policy against a model's control and disturbance counts; the error names the
-// field at fault.
+// API's field at fault (policy.lookahead_s, ...).
 absl::Status ValidateFeedbackPolicy(const FeedbackPolicy& policy, const Dynamics& model);
 
 // The API's FeedbackPolicy (viab.v1) and back; unset filter levels take the defaults above.
@@ -106,13 +116,25 @@ struct FeedbackResult {
   bool overriding = false;   // kSafetyFilter: the kernel's command is in force
 };
 
+// The model evaluations a decision over these candidate sets takes at most: the table
+// (controls x disturbances, the extra one included) times the look-ahead's steps
+// (lookahead / tau, 1 for kPlain). Saturates instead of overflowing.
+int64_t FeedbackWork(const CandidateSet& controls, const CandidateSet& disturbances,
+                     const FeedbackPolicy& policy, double tau);
+
+// Polled during a decision (every few hundred model evaluations); true stops it with
+// CANCELLED. The kernel service passes its call's cancellation and deadline; the solver knows
+// nothing of where the answer goes.
+using FeedbackStop = std::function<bool()>;
+
 // Eqs. (12)/(13) at x with extrapolation step tau over the given candidate sets (the kernel's
 // own when null), decided by the policy (kPlain when null).
 absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
                                                absl::Span<const double> x, double tau,
                                                const CandidateSet* controls = nullptr,
                                                const CandidateSet* disturbances = nullptr,
-                                               const FeedbackPolicy* policy = nullptr);
+                                               const FeedbackPolicy* policy = nullptr,
+                                               const FeedbackStop& stop = nullptr);
 
 }  // namespace viab
 

@@ -7,6 +7,7 @@
 #include <zlib.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -155,6 +156,20 @@ absl::Status CheckSeal(const std::string& path) {
   return status;
 }
 
+// A spec longer than this is stored as a dataset (HDF5 attributes hold under 64 KiB).
+constexpr size_t kMaxSpecAttributeBytes = 32 << 10;
+
+// Every value finite; the error names the first node that is not.
+absl::Status CheckValuesFinite(const Kernel& k) {
+  for (size_t i = 0; i < k.values.size(); ++i) {
+    if (!std::isfinite(k.values[i])) {
+      return absl::InvalidArgumentError(absl::StrCat("value: node ", i, " holds ", k.values[i],
+                                                     " (a kernel's values must be finite)"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 // --- writing ---------------------------------------------------------------------------
 
 bool WriteStringAttr(hid_t obj, const char* name, const std::string& value) {
@@ -202,17 +217,21 @@ bool WriteArray(hid_t loc, const char* name, hid_t mem_type, hid_t file_type,
                                                 values.data()) >= 0);
 }
 
-bool WriteFile(const Kernel& k, const std::string& path) {
+// What failed, or nullptr.
+const char* WriteFile(const Kernel& k, const std::string& path) {
   Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-  if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return false;
+  if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return "HDF5 file properties";
   Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
-  if (!file.ok()) return false;
+  if (!file.ok()) return "cannot create the file (directory not writable?)";
   const hid_t f = file.get();
-  bool ok = WriteStringAttr(f, "format", kKernelFormat) &&
-            WriteScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32, kKernelFormatVersion) &&
-            WriteStringAttr(f, "name", k.name) && WriteStringAttr(f, "model", k.model) &&
-            WriteScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32, k.complete ? 1 : 0) &&
-            WriteStringAttr(f, "spec_json", k.spec_json);
+  bool ok =
+      WriteStringAttr(f, "format", kKernelFormat) &&
+      WriteScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32, kKernelFormatVersion) &&
+      WriteStringAttr(f, "name", k.name) && WriteStringAttr(f, "model", k.model) &&
+      WriteScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32, k.complete ? 1 : 0) &&
+      // An attribute holds under 64 KiB: a longer spec is a one-string dataset.
+      (k.spec_json.size() <= kMaxSpecAttributeBytes ? WriteStringAttr(f, "spec_json", k.spec_json)
+                                                    : WriteStrings(f, "spec_json", {k.spec_json}));
   const int n = k.grid.dims();
   // The value function.
   std::vector<hsize_t> dims;
@@ -321,7 +340,10 @@ bool WriteFile(const Kernel& k, const std::string& path) {
          WriteArray(st.get(), "kernel_history", H5T_NATIVE_INT64, H5T_STD_I64LE, s.kernel_history,
                     {static_cast<hsize_t>(s.kernel_history.size())});
   }
-  return ok && H5Fflush(f, H5F_SCOPE_GLOBAL) >= 0;
+  if (!ok) return "HDF5 refused to write an item of the file";
+  // The space was checked before the write started: a flush that fails is the disk's.
+  return H5Fflush(f, H5F_SCOPE_GLOBAL) >= 0 ? nullptr
+                                            : "flushing it failed (disk full or I/O error?)";
 }
 
 // --- reading ---------------------------------------------------------------------------
@@ -438,7 +460,14 @@ absl::Status ReadHeader(hid_t f, Kernel& k) {
   ASSIGN_OR_RETURN(auto name, ReadStringAttr(f, "name"));
   ASSIGN_OR_RETURN(auto model, ReadStringAttr(f, "model"));
   ASSIGN_OR_RETURN(auto complete, ReadScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32));
-  ASSIGN_OR_RETURN(auto spec_json, ReadStringAttr(f, "spec_json"));
+  std::string spec_json;
+  if (H5Aexists(f, "spec_json") > 0) {
+    ASSIGN_OR_RETURN(spec_json, ReadStringAttr(f, "spec_json"));
+  } else {
+    ASSIGN_OR_RETURN(std::vector<std::string> dataset, ReadStrings(f, "spec_json"));
+    if (dataset.size() != 1) return absl::DataLossError("spec_json: not one string");
+    spec_json = std::move(dataset[0]);
+  }
   k.name = name;
   k.model = model;
   k.complete = complete != 0;
@@ -511,6 +540,9 @@ absl::Status ReadValues(hid_t f, Kernel& k) {
     if (Crc32(k.values) != crc) {
       return absl::DataLossError("value: checksum mismatch (the file is corrupted)");
     }
+    // A sound file that holds NaN or infinity (written before the writer refused them) would
+    // answer NaN to every query near it.
+    if (absl::Status s = CheckValuesFinite(k); !s.ok()) return absl::DataLossError(s.message());
   }
 
   return absl::OkStatus();
@@ -645,6 +677,9 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
   if (static_cast<int64_t>(kernel.values.size()) != kernel.grid.size()) {
     return absl::InvalidArgumentError("kernel: values do not match the grid");
   }
+  if (absl::Status s = CheckValuesFinite(kernel); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("writing kernel ", path, ": ", s.message()));
+  }
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
@@ -669,11 +704,9 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
   {
     std::lock_guard<std::mutex> lock(Hdf5Mutex());
     SilenceHdf5();
-    const bool ok = WriteFile(kernel, tmp);
-    if (!ok) {
+    if (const char* failed = WriteFile(kernel, tmp)) {
       std::remove(tmp.c_str());
-      return absl::InternalError(absl::StrCat("writing kernel ", path,
-                                              ": HDF5 write failed (disk full or not writable?)"));
+      return absl::InternalError(absl::StrCat("writing kernel ", path, ": ", failed));
     }
   }
   if (absl::Status s = SealFile(tmp); !s.ok()) {

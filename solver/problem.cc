@@ -1,9 +1,12 @@
 #include "solver/problem.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "absl/strings/str_cat.h"
+#include "base/echo.h"
 #include "base/status_macros.h"
 #include "google/protobuf/util/json_util.h"
 #include "solver/acceleration.h"
@@ -18,6 +21,13 @@ using absl::StrCat;
 constexpr int64_t kMaxNodes = int64_t{1} << 36;
 constexpr int64_t kMaxCandidates = 1 << 16;
 
+// An enum field's number must be one the API defines: proto3 keeps unknown numbers, and a
+// switch's default would silently replace them.
+absl::Status CheckEnum(const std::string& field, int value, bool (*is_valid)(int)) {
+  if (is_valid(value)) return absl::OkStatus();
+  return InvalidArgumentError(StrCat(field, ": unknown value ", value));
+}
+
 absl::Status CheckFinite(const std::string& field, double v) {
   if (!std::isfinite(v)) return InvalidArgumentError(StrCat(field, ": must be finite, got ", v));
   return absl::OkStatus();
@@ -27,8 +37,8 @@ absl::StatusOr<std::vector<double>> BuildCandidates(const std::string& field,
                                                     const viab::v1::Candidates& c,
                                                     const Variable& var) {
   if (!c.name().empty() && c.name() != var.name) {
-    return InvalidArgumentError(
-        StrCat(field, ".name: '", c.name(), "' but the model's component is '", var.name, "'"));
+    return InvalidArgumentError(StrCat(field, ".name: '", base::Echo(c.name()),
+                                       "' but the model's component is '", var.name, "'"));
   }
   absl::StatusOr<double> factor = UnitFactor(c.unit().empty() ? var.unit : c.unit(), var.unit);
   if (!factor.ok())
@@ -206,8 +216,10 @@ absl::StatusOr<Grid> GridFromSpec(const viab::v1::ProblemSpec& spec, const Dynam
   for (int i = 0; i < spec.axes_size(); ++i) {
     const viab::v1::Axis& a = spec.axes(i);
     const std::string field = StrCat("axes[", i, "]");
+    RETURN_IF_ERROR(
+        CheckEnum(StrCat(field, ".boundary"), a.boundary(), viab::v1::Boundary_IsValid));
     if (!a.name().empty() && a.name() != states[i].name) {
-      return InvalidArgumentError(StrCat(field, ".name: '", a.name(), "' but state ", i,
+      return InvalidArgumentError(StrCat(field, ".name: '", base::Echo(a.name()), "' but state ", i,
                                          " of model '", spec.model(), "' is '", states[i].name,
                                          "'"));
     }
@@ -247,6 +259,11 @@ absl::StatusOr<Grid> GridFromSpec(const viab::v1::ProblemSpec& spec, const Dynam
 absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o,
                                                 bool model_constraint) {
   SolverSettings s;
+  RETURN_IF_ERROR(CheckEnum("solver.algorithm", o.algorithm(), viab::v1::Algorithm_IsValid));
+  RETURN_IF_ERROR(CheckEnum("solver.scheme", o.scheme(), viab::v1::Scheme_IsValid));
+  RETURN_IF_ERROR(CheckEnum("solver.time_step", o.time_step(), viab::v1::TimeStep_IsValid));
+  RETURN_IF_ERROR(
+      CheckEnum("solver.acceleration", o.acceleration(), viab::v1::Acceleration_IsValid));
   switch (o.algorithm()) {
     case viab::v1::OUTER:
       s.algorithm = AlgorithmKind::kOuter;
@@ -318,6 +335,10 @@ absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o
   // Unspecified: on wherever it applies (the reference scheme stays eq. (9) literally).
   s.tail_extrapolation = o.acceleration() != viab::v1::NO_ACCELERATION && s.horizon == 0 &&
                          s.scheme == SchemeKind::kFast && s.algorithm == AlgorithmKind::kUpwind;
+  if (o.memory_budget_mib() > kMaxMemoryBudgetMib) {
+    return InvalidArgumentError(StrCat("solver.memory_budget_mib: at most ", kMaxMemoryBudgetMib,
+                                       " MiB, got ", o.memory_budget_mib()));
+  }
   if (o.memory_budget_mib() > 0) s.memory_budget_bytes = o.memory_budget_mib() << 20;
   if (o.threads() > 1024) return InvalidArgumentError("solver.threads: at most 1024");
   s.threads = static_cast<int>(o.threads());
@@ -325,11 +346,92 @@ absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o
   return s;
 }
 
+// The state x as "name=value, ..." for an error message.
+std::string StateText(const Grid& grid, absl::Span<const double> x) {
+  std::string out;
+  for (int i = 0; i < grid.dims(); ++i) {
+    absl::StrAppend(&out, i ? ", " : "", grid.axis(i).name, "=", x[i]);
+  }
+  return out;
+}
+
+// The dynamics at sampled nodes of the grid (its box's corners, its centre and a fixed
+// pseudo-random set) under every candidate pair, or a stride through the pairs where there are
+// more than the evaluations allow: f must be finite there, its rate max sum_i |f_i| / h_i below
+// kMaxDynamicsRate, and a FIXED step of eq. (9) within the CFL bound 1 / rate. The nodes are a
+// sample: what passes here may still be refused by the scheme's check over every node, but
+// what is refused here would be refused there too (after the tabulation), or would give a
+// kernel of non-finite values.
+absl::Status CheckDynamicsOnTheBox(const Problem& p) {
+  constexpr int64_t kMaxEvaluations = int64_t{1} << 18;
+  constexpr int kRandomNodes = 64;
+  const Grid& grid = p.grid;
+  const int n = grid.dims();
+  std::vector<int64_t> nodes;
+  std::vector<int> index(static_cast<size_t>(n));
+  for (int64_t c = 0; c < (int64_t{1} << n); ++c) {
+    for (int i = 0; i < n; ++i) index[i] = (c >> i) & 1 ? grid.nodes(i) - 1 : 0;
+    nodes.push_back(grid.Flatten(index));
+  }
+  for (int i = 0; i < n; ++i) index[i] = grid.nodes(i) / 2;
+  nodes.push_back(grid.Flatten(index));
+  std::mt19937_64 rng(20261222);  // fixed: the same spec is always judged alike
+  std::uniform_int_distribution<int64_t> any(0, grid.size() - 1);
+  for (int k = 0; k < kRandomNodes; ++k) nodes.push_back(any(rng));
+
+  const int64_t pairs = p.controls.size() * p.disturbances.size();
+  const int64_t per_node =
+      std::max<int64_t>(1, kMaxEvaluations / static_cast<int64_t>(nodes.size()));
+  const int64_t stride = std::max<int64_t>(1, pairs / per_node);
+  const bool upwind_fixed = p.settings.algorithm == AlgorithmKind::kUpwind &&
+                            p.settings.time_step == TimeStepKind::kFixed;
+  std::vector<double> x(static_cast<size_t>(n)), f(static_cast<size_t>(n));
+  std::vector<double> u(static_cast<size_t>(p.controls.components()));
+  std::vector<double> v(static_cast<size_t>(p.disturbances.components()));
+  for (int64_t node : nodes) {
+    grid.Coordinates(node, absl::MakeSpan(x));
+    double rate = 0;
+    for (int64_t k = 0; k < pairs; k += stride) {
+      p.controls.Combination(k / p.disturbances.size(), absl::MakeSpan(u));
+      p.disturbances.Combination(k % p.disturbances.size(), absl::MakeSpan(v));
+      p.model->Evaluate(x, u, v, absl::MakeSpan(f));
+      double r = 0;
+      for (int i = 0; i < n; ++i) {
+        if (!std::isfinite(f[i])) {
+          return InvalidArgumentError(StrCat(
+              "parameters: model '", p.model_name, "' is not finite on the box: the rate of ",
+              grid.axis(i).name, " is ", f[i], " at ", StateText(grid, x),
+              " (check the model's parameters and the axes' bounds)"));
+        }
+        r += std::abs(f[i]) / grid.spacing(i);
+      }
+      rate = std::max(rate, r);
+    }
+    if (!(rate <= kMaxDynamicsRate)) {
+      return InvalidArgumentError(
+          StrCat("parameters: model '", p.model_name, "' moves the state by ", rate,
+                 " grid cells per second at ", StateText(grid, x), ", over the limit of ",
+                 kMaxDynamicsRate, " (check the model's parameters)"));
+    }
+    if (upwind_fixed && rate > 0 && p.settings.fixed_delta * rate > 1 + 1e-12) {
+      return InvalidArgumentError(StrCat(
+          "solver.fixed_delta_s: ", p.settings.fixed_delta,
+          " s violates the CFL condition of this grid (largest stable step at most ", 1 / rate,
+          " s, at ", StateText(grid, x), "); use a smaller step or time_step GLOBAL_CFL"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
                                      const ModelRegistry& registry) {
   Problem p;
+  if (spec.name().size() > kMaxSpecNameBytes) {
+    return InvalidArgumentError(
+        StrCat("name: ", spec.name().size(), " bytes, over the limit of ", kMaxSpecNameBytes));
+  }
   p.spec = spec;
   p.name = spec.name();
   if (spec.model().empty()) return InvalidArgumentError("model: missing (the model's name)");
@@ -359,6 +461,7 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   // Hold candidates resolve inside the model, so that every scheme evaluates them alike.
   if (p.controls.has_hold()) p.model = std::make_shared<HoldingDynamics>(p.model, p.controls);
 
+  RETURN_IF_ERROR(CheckEnum("constraint", spec.constraint(), viab::v1::Constraint_IsValid));
   p.model_constraint = spec.constraint() == viab::v1::MODEL;
   if (p.model_constraint && !m.has_constraint()) {
     return InvalidArgumentError(
@@ -376,6 +479,7 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
                SchemeName(s.scheme), " scheme, over the memory budget of ",
                s.memory_budget_bytes >> 20, " MiB (solver.memory_budget_mib)"));
   }
+  RETURN_IF_ERROR(CheckDynamicsOnTheBox(p));
   return p;
 }
 

@@ -29,6 +29,16 @@ constexpr double kCflNumber = 0.9;
 // converge against 956 at 0.9 (docs/performance.md).
 constexpr double kLocalCflNumber = 0.999;
 
+// solver.memory_budget_mib when the spec gives none, and the largest one a spec may give
+// (2^40 MiB: bytes still fit 64 bits; a server caps it further, viabd --max-job-memory-mib).
+constexpr uint64_t kDefaultMemoryBudgetMib = 4096;
+constexpr uint64_t kMaxMemoryBudgetMib = uint64_t{1} << 40;
+// The most bytes of the spec's free label (stored as an HDF5 attribute of the kernel file).
+constexpr size_t kMaxSpecNameBytes = 1024;
+// The largest rate max_{u,v} sum_i |f_i| / h_i (1/s) a problem may have: its inverse is the
+// stable step, and the fast scheme tabulates f in float32.
+constexpr double kMaxDynamicsRate = 1e30;
+
 struct SolverSettings {
   AlgorithmKind algorithm = AlgorithmKind::kUpwind;
   SchemeKind scheme = SchemeKind::kFast;
@@ -38,7 +48,7 @@ struct SolverSettings {
   uint64_t max_iterations = 0;
   double max_wall_time = 0.0;
   double horizon = 0.0;
-  uint64_t memory_budget_bytes = uint64_t{4096} << 20;
+  uint64_t memory_budget_bytes = kDefaultMemoryBudgetMib << 20;
   int threads = 0;
   // Tail extrapolation (solver/acceleration.h) between the fast scheme's sweeps.
   bool tail_extrapolation = false;
@@ -94,6 +104,11 @@ std::string SpecToJson(const viab::v1::ProblemSpec& spec);
 Boundary BoundaryFromProto(viab::v1::Boundary b);
 viab::v1::Boundary BoundaryToProto(Boundary b);
 
+// Every check happens here: fields, enum values (an unknown number is refused by name), units,
+// sizes, the dynamics finite on the box (sampled at grid nodes: the box's corners, its centre
+// and a fixed pseudo-random set, under every candidate pair), a FIXED step against the CFL
+// condition at those nodes (the scheme's own check over every node follows when it is built),
+// and the memory budget.
 absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
                                      const ModelRegistry& registry);
 

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "base/echo.h"
 
 namespace viab {
 
@@ -26,8 +27,8 @@ absl::StatusOr<Slice> ExtractSlice(const Kernel& kernel, const std::string& x_ax
   for (auto [label, idx, name] :
        {std::tuple{"x axis", s.x_axis, x_axis}, std::tuple{"y axis", s.y_axis, y_axis}}) {
     if (idx < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(label, ": no axis '", name, "' (axes: ", absl::StrJoin(names, ", "), ")"));
+      return absl::InvalidArgumentError(absl::StrCat(label, ": no axis '", base::Echo(name),
+                                                     "' (axes: ", absl::StrJoin(names, ", "), ")"));
     }
   }
   if (s.x_axis == s.y_axis) return absl::InvalidArgumentError("x and y axis must differ");
@@ -36,8 +37,8 @@ absl::StatusOr<Slice> ExtractSlice(const Kernel& kernel, const std::string& x_ax
   for (const auto& [name, value] : fixed) {
     const int i = AxisIndex(grid, name);
     if (i < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("at: no axis '", name, "' (axes: ", absl::StrJoin(names, ", "), ")"));
+      return absl::InvalidArgumentError(absl::StrCat("at: no axis '", base::Echo(name),
+                                                     "' (axes: ", absl::StrJoin(names, ", "), ")"));
     }
     if (i == s.x_axis || i == s.y_axis) {
       return absl::InvalidArgumentError(

@@ -45,11 +45,18 @@ echo "Depends: $depends"
 for lib in libc6 libstdc++6 libgrpc++ libprotobuf libhdf5 libcairo2 libsqlite3; do
   grep -q "$lib" <<<"$depends" || fail "Depends lacks $lib (dpkg-shlibdeps)"
 done
+# The Python module's imports come with it (Recommends: apt installs them by default).
+recommends=$(dpkg-deb -f "$deb" Recommends)
+echo "Recommends: $recommends"
+for pkg in python3-grpcio python3-protobuf; do
+  grep -q "$pkg" <<<"$recommends$depends" || fail "neither Depends nor Recommends names $pkg"
+done
 contents=$(dpkg-deb -c "$deb")
 for f in usr/bin/viabd usr/bin/viabctl usr/bin/viabsim usr/bin/viabsolve \
   usr/lib/systemd/system/viabd.service usr/share/viab/proto/viab/v1/kernel_service.proto \
   usr/share/viab/proto/viab/v1/problem.proto usr/share/doc/viab/README.md \
-  usr/share/doc/viab/docs/deployment.md usr/share/viab/examples/double_integrator.json; do
+  usr/share/doc/viab/docs/deployment.md usr/share/viab/examples/double_integrator.json \
+  usr/share/doc/viab/copyright; do
   grep -q " \./$f\$" <<<"$contents" || fail "the package lacks /$f"
 done
 
@@ -90,6 +97,8 @@ done
 grep -q '^ExecStart=/usr/bin/viabd ' /usr/lib/systemd/system/viabd.service ||
   fail "the unit does not start /usr/bin/viabd: $(grep ExecStart /usr/lib/systemd/system/viabd.service)"
 viabsolve models | grep -q double_integrator || fail "viabsolve models"
+# The Python client imports with what apt brought along (Recommends).
+python3 -c 'import viab.client' || fail "python3 -c 'import viab.client'"
 mkdir -p /tmp/store
 viabd --store /tmp/store --listen 127.0.0.1:0 --port-file /tmp/port >/tmp/viabd.log 2>&1 &
 pid=$!

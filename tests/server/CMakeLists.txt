@@ -91,3 +91,16 @@ target_compile_definitions(client_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
                                                VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(client_test viabd)
 gtest_discover_tests(client_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+
+# Issue 26's defects found from outside (a hostile client against a real viabd on loopback):
+# unbounded look-ahead, absurd parameters, long specs, unbounded names and ListJobs, unknown
+# enums, CFL at submit, negative policy levels, unsendable answers in the metrics, echoed input,
+# memory budgets, an empty jobs.db, the bearer scheme's case, metrics beyond loopback.
+add_executable(hostile_test hostile_test.cc)
+target_link_libraries(hostile_test PRIVATE viab_solver viab_grpc_proto gRPC::grpc++
+                                           GTest::gtest_main viab_warnings)
+target_compile_definitions(hostile_test PRIVATE VIABD_PATH="$<TARGET_FILE:viabd>"
+                                                VIAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(hostile_test viabd)
+add_test(NAME server_hostile COMMAND hostile_test)
+set_tests_properties(server_hostile PROPERTIES LABELS server TIMEOUT 300)

@@ -293,6 +293,9 @@ TEST_F(Faults, DownloadOfAKernelDamagedOnDiskIsRefused) {
   absl::StatusOr<uint64_t> bytes = c->Download("di", out);
   EXPECT_EQ(bytes.status().code(), absl::StatusCode::kDataLoss) << bytes.status();
   EXPECT_NE(bytes.status().message().find("checksum"), std::string::npos) << bytes.status();
+  // The client learns which kernel, never where the server keeps its files (issue 26).
+  EXPECT_EQ(bytes.status().message().find(store), std::string::npos) << bytes.status();
+  EXPECT_NE(bytes.status().message().find("STORE/di.h5"), std::string::npos) << bytes.status();
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".part"));
   // On the wire: not one chunk of the damaged file.

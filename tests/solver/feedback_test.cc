@@ -341,13 +341,21 @@ TEST(FeedbackPolicyTest, SafetyFilterHysteresisAndLeastIntervention) {
     EXPECT_TRUE(r->overriding);
     EXPECT_EQ(r->u[0], expected) << nominal;
   }
-  // A nominal beyond the candidates' range is clamped into it.
-  p.filter_margin = p.filter_release = -10;
+  // A nominal beyond the candidates' range is clamped into it (margin 0: it flies while its
+  // look-ahead stays inside the kernel; a negative margin is refused, issue 26).
+  p.filter_margin = p.filter_release = 0;
+  p.overriding = false;
   p.nominal = {7.0};
-  r = ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &controls, nullptr, &p);
+  const std::vector<double> low = {-0.4, -0.3};  // where full thrust up stays inside
+  r = ComputeFeedback(f.kernel, *f.problem.model, low, 0.05, &controls, nullptr, &p);
   ASSERT_TRUE(r.ok());
-  EXPECT_FALSE(r->overriding);
+  EXPECT_FALSE(r->overriding) << r->lookahead_max;
   EXPECT_EQ(r->u[0], 1.0);
+  p.filter_margin = -0.01;
+  EXPECT_EQ(ComputeFeedback(f.kernel, *f.problem.model, low, 0.05, &controls, nullptr, &p)
+                .status()
+                .code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 // An extra disturbance joins eq. (12)'s candidates only: the attained min-max can only rise,
@@ -453,6 +461,43 @@ TEST(FeedbackPolicyTest, ProtoRoundTripAndRuleNames) {
     EXPECT_EQ(*parsed, rule);
   }
   EXPECT_FALSE(ParseFeedbackRule("greedy").ok());
+}
+
+}  // namespace
+}  // namespace viab
+
+namespace viab {
+namespace {
+
+// Issue 26, defect 1: the stop hook ends a decision midway (CANCELLED), the limits refuse a
+// look-ahead over kMaxLookaheadSteps before any work, and a hook that never fires changes
+// nothing.
+TEST(FeedbackPolicyTest, TheStopHookEndsADecisionAndTheStepsAreBounded) {
+  const Fixture& f = DoubleIntegrator();
+  const Candidates game = FiveControlsAgainst({-0.5, 0.0, 0.5});
+  const std::vector<double> x = {0.2, -0.1};
+  const FeedbackPolicy p = Lookahead(400.0);  // 8000 steps of 0.05 s: within the limit
+  int polls = 0;
+  const FeedbackStop after_three = [&polls] { return ++polls > 3; };
+  absl::StatusOr<FeedbackResult> stopped = ComputeFeedback(
+      f.kernel, *f.problem.model, x, 0.05, &game.controls, &game.disturbances, &p, after_three);
+  EXPECT_EQ(stopped.status().code(), absl::StatusCode::kCancelled) << stopped.status();
+  EXPECT_EQ(polls, 4);  // it stopped at the first poll that said so
+  const FeedbackStop never = [] { return false; };
+  absl::StatusOr<FeedbackResult> with = ComputeFeedback(
+      f.kernel, *f.problem.model, x, 0.05, &game.controls, &game.disturbances, &p, never);
+  absl::StatusOr<FeedbackResult> without =
+      ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &game.controls, &game.disturbances, &p);
+  ASSERT_TRUE(with.ok() && without.ok()) << with.status() << without.status();
+  EXPECT_EQ(with->u, without->u);
+  EXPECT_EQ(with->lookahead_max, without->lookahead_max);
+  const FeedbackPolicy too_long = Lookahead(1e6);
+  absl::StatusOr<FeedbackResult> refused = ComputeFeedback(
+      f.kernel, *f.problem.model, x, 0.001, &game.controls, &game.disturbances, &too_long);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  const std::string message(refused.status().message());
+  EXPECT_NE(message.find("policy.lookahead_s"), std::string::npos) << message;
+  EXPECT_NE(message.find("10000 steps"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "gtest/gtest.h"
 #include "solver/feedback.h"
@@ -162,6 +163,35 @@ TEST(KernelFileTest, CorruptedAndTruncatedFilesAreRefused) {
   std::ofstream(dir.file("text.h5")) << "hello";
   EXPECT_EQ(ReadKernel(dir.file("text.h5")).status().code(), absl::StatusCode::kDataLoss);
   EXPECT_EQ(ReadKernel(dir.file("missing.h5")).status().code(), absl::StatusCode::kNotFound);
+}
+
+// Issue 26, defects 2 and 3: a kernel with a non-finite value is never written (nothing is
+// left in the directory), and a spec over an HDF5 attribute's 64 KiB is stored as a dataset and
+// read back whole.
+TEST(KernelFileTest, NonFiniteValuesAreRefusedAndLongSpecsKept) {
+  TempDir dir;
+  absl::StatusOr<Kernel> k = Solve(MustBuild(DoubleIntegratorJson(21)));
+  ASSERT_TRUE(k.ok());
+  for (float bad :
+       {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    Kernel broken = *k;
+    broken.values[7] = bad;
+    const absl::Status s = WriteKernel(broken, dir.file("bad.h5"));
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
+    EXPECT_NE(s.message().find("value: node 7"), std::string::npos) << s;
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 0);
+  Kernel long_spec = *k;
+  long_spec.spec_json = "{\"name\": \"" + std::string(100000, 'x') + "\"}";
+  ASSERT_TRUE(WriteKernel(long_spec, dir.file("long.h5")).ok());
+  absl::StatusOr<Kernel> back = ReadKernel(dir.file("long.h5"));
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->spec_json, long_spec.spec_json);
+  // A short one stays an attribute, as older files have it.
+  ASSERT_TRUE(WriteKernel(*k, dir.file("short.h5")).ok());
+  absl::StatusOr<Kernel> short_back = ReadKernel(dir.file("short.h5"));
+  ASSERT_TRUE(short_back.ok()) << short_back.status();
+  EXPECT_EQ(short_back->spec_json, k->spec_json);
 }
 
 TEST(KernelFileTest, WriteIntoMissingDirectoryFailsCleanly) {

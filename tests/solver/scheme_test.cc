@@ -247,9 +247,20 @@ TEST(InvariantsTest, FixedPointDoesNotDependOnDelta) {
   }
 }
 
+// Refused twice: BuildProblem at its sampled nodes (SubmitSolve refuses it there, issue 26),
+// and the scheme over every node (a step that BuildProblem's sample let through).
 TEST(SolverTest, FixedDeltaAboveCflIsRefused) {
-  Problem p = MustBuild(DoubleIntegratorJson(41, 1.0, 0.5, "FAST",
-                                             ", \"time_step\": \"FIXED\", \"fixed_delta_s\": 1.0"));
+  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(DoubleIntegratorJson(
+      41, 1.0, 0.5, "FAST", ", \"time_step\": \"FIXED\", \"fixed_delta_s\": 1.0"));
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<Problem> refused = BuildProblem(*spec, testing::ExampleModels());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << refused.status();
+  EXPECT_NE(refused.status().message().find("solver.fixed_delta_s: 1 s violates the CFL"),
+            absl::string_view::npos)
+      << refused.status();
+  Problem p = MustBuild(DoubleIntegratorJson(
+      41, 1.0, 0.5, "FAST", ", \"time_step\": \"FIXED\", \"fixed_delta_s\": 0.001"));
+  p.settings.fixed_delta = 1.0;
   absl::StatusOr<Kernel> k = Solve(p);
   ASSERT_FALSE(k.ok());
   EXPECT_NE(k.status().message().find("CFL"), absl::string_view::npos) << k.status();

@@ -112,6 +112,16 @@ TEST(SpecTest, GridOverTheMemoryBudgetIsResourceExhausted) {
   EXPECT_THAT(std::string(s.message()), HasSubstr("memory budget"));
 }
 
+// Issue 26, defect 10: a budget of 2^44 MiB no longer wraps to 0 bytes (<< 20).
+TEST(SpecTest, AMemoryBudgetThatWouldOverflowIsRefused) {
+  std::string json = testing::DoubleIntegratorJson(11);
+  json = absl::StrReplaceAll(
+      json, {{"\"solver\": {", "\"solver\": {\"memory_budget_mib\": 17592186044416, "}});
+  const absl::Status s = BuildStatus(json);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
+  EXPECT_THAT(std::string(s.message()), HasSubstr("solver.memory_budget_mib: at most"));
+}
+
 TEST(SpecTest, UnitsAreConvertedToTheModels) {
   absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(R"({
     "model": "air3d",

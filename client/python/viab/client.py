@@ -561,7 +561,20 @@ class Client:
         return self._unary(self._solves.GetJob, spb.GetJobRequest(id=job_id))
 
     def list_jobs(self) -> List[spb.Job]:
-        return list(self._unary(self._solves.ListJobs, spb.ListJobsRequest()).jobs)
+        """Every job, page after page (the server answers at most a page a call)."""
+        jobs: List[spb.Job] = []
+        token = ""
+        while True:
+            page = self._unary(self._solves.ListJobs, spb.ListJobsRequest(page_token=token))
+            jobs.extend(page.jobs)
+            token = page.next_page_token
+            if not token:
+                return jobs
+
+    def delete_job(self, job_id: str) -> None:
+        """Removes a finished job from the job table (needs the token when the server has
+        one); its kernel stays. FAILED_PRECONDITION for a job still queued or running."""
+        self._unary(self._solves.DeleteJob, spb.DeleteJobRequest(id=job_id))
 
     def cancel_job(self, job_id: str) -> spb.Job:
         """Cancels a queued or running job (needs the token when the server has one);
