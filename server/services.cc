@@ -184,6 +184,11 @@ grpc::Status KernelServiceImpl::ListKernels(const Call&, const v1::ListKernelsRe
     s->set_nodes(k->kernel.grid.size());
     s->set_kernel_fraction(k->kernel.stats.kernel_fraction);
     s->set_file_bytes(k->file_bytes);
+    for (const GridAxis& a : k->kernel.grid.axes()) s->add_shape(a.nodes);
+    s->set_algorithm(AlgorithmName(k->kernel.stats.algorithm));
+    s->set_soundness(SoundnessName(k->kernel.stats.soundness));
+    s->set_loaded_unix(k->loaded_unix);
+    s->set_load_seconds(k->load_seconds);
   }
   return grpc::Status::OK;
 }
@@ -231,6 +236,7 @@ grpc::Status KernelServiceImpl::GetKernel(const Call&, const v1::GetKernelReques
   s->set_extrapolation_undone(k.stats.extrapolation_undone);
   s->set_algorithm(AlgorithmName(k.stats.algorithm));
   s->set_soundness(SoundnessName(k.stats.soundness));
+  s->set_soundness_note(k.stats.soundness_note);
   s->set_bounds(k.stats.bounds);
   info->set_complete(k.complete);
   info->set_nodes(k.grid.size());
