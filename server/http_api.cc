@@ -334,6 +334,10 @@ struct HttpApi::Impl {
   HttpServices services;
   HttpOptions options;
   bool loopback = true;
+  // Open watch streams, each holding a pool thread: at most half the pool, so that streams
+  // never starve the unary calls (and the page) of threads.
+  std::atomic<int> streams{0};
+  int max_streams = 8;
   std::unique_ptr<httplib::Server> server;
   std::thread thread;
 
@@ -382,6 +386,13 @@ struct HttpApi::Impl {
       // A job that does not exist is a plain 404, before the stream's 200 is sent.
       v1::Job job;
       if (s.ok()) s = services.solves->GetJob(HttpCall(req, deadline), request.get(), &job);
+      if (s.ok() && streams.fetch_add(1) >= max_streams) {
+        streams.fetch_sub(1);
+        s = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                         absl::StrCat("watch: ", max_streams,
+                                      " streams are open, the most this server keeps; poll GET "
+                                      "/v1/jobs/{id} or try again later"));
+      }
       if (!s.ok()) {
         Record(e, s.error_code(), start);
         return Reply(res, s);
@@ -401,7 +412,8 @@ struct HttpApi::Impl {
             Record(e, st.error_code(), start);
             sink.done();
             return true;
-          });
+          },
+          [this](bool) { streams.fetch_sub(1); });
     });
   }
 
@@ -545,6 +557,7 @@ absl::StatusOr<std::unique_ptr<HttpApi>> HttpApi::Start(const HttpOptions& optio
   }
   httplib::Server& svr = *impl.server;
   const int threads = std::max(2, options.threads);
+  impl.max_streams = std::max(1, threads / 2);
   svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   svr.set_payload_max_length(options.max_body_bytes);
   svr.set_keep_alive_max_count(1000);

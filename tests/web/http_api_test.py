@@ -10,6 +10,7 @@ CORS off unless asked for), the token, TLS and the loopback rule are checked too
 Environment (tests/web/CMakeLists.txt): VIABD, VIAB_SOURCE_DIR.
 """
 
+import http.client
 import json
 import os
 import shutil
@@ -168,6 +169,33 @@ class HttpApi(unittest.TestCase):
         its = [int(e["progress"]["iteration"]) for e in events]
         self.assertEqual(its, sorted(its))
         self.assertIn("di201", [k["name"] for k in self.get("/v1/kernels").json()["kernels"]])
+
+    def test_watch_streams_are_bounded(self):
+        spec = example_spec("double_integrator.json")
+        spec["axes"][0]["nodes"] = spec["axes"][1]["nodes"] = 601
+        spec["solver"] = {"tolerance": 1e-12}
+        job = self.post("/v1/jobs", {"spec": spec, "name": "long"}, token=TOKEN).json()
+        opened = []
+        try:
+            for _ in range(8):  # half of the 16 pool threads
+                c = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=10)
+                c.request("GET", f"/v1/jobs/{job['id']}:watch")
+                r = c.getresponse()
+                self.assertEqual(r.status, 200)
+                opened.append(c)
+            self.assertError(self.get(f"/v1/jobs/{job['id']}:watch"), 429, 8, "streams")
+            # Unary calls still have threads.
+            self.assertEqual(self.get("/v1/kernels/di").status, 200)
+        finally:
+            for c in opened:
+                c.close()
+            self.post(f"/v1/jobs/{job['id']}:cancel", token=TOKEN)
+        # The streams end with the job (a closed one is also noticed by its failed keep-alive
+        # write within ~2 s), and their slots are free again.
+        deadline = time.time() + 20
+        while self.get(f"/v1/jobs/{job['id']}:watch", timeout=30).status != 200:
+            self.assertLess(time.time(), deadline)
+            time.sleep(0.5)
 
     def test_delete_kernel(self):
         solve(self.server, example_spec("double_integrator.json"), "doomed", token=TOKEN)
