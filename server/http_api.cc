@@ -77,30 +77,34 @@ grpc::Status ParseDeadline(const httplib::Request& req, Clock::time_point* deadl
                      "n), e.g. 3S, got '",
                      Echo(v), "'"));
   }
-  std::chrono::nanoseconds d;
+  double unit_s;
   switch (v.back()) {
     case 'H':
-      d = std::chrono::hours(n);
+      unit_s = 3600;
       break;
     case 'M':
-      d = std::chrono::minutes(n);
+      unit_s = 60;
       break;
     case 'S':
-      d = std::chrono::seconds(n);
+      unit_s = 1;
       break;
     case 'm':
-      d = std::chrono::milliseconds(n);
+      unit_s = 1e-3;
       break;
     case 'u':
-      d = std::chrono::microseconds(n);
+      unit_s = 1e-6;
       break;
     case 'n':
-      d = std::chrono::nanoseconds(n);
+      unit_s = 1e-9;
       break;
     default:
       return Invalid(absl::StrCat("Grpc-Timeout header: unit '", std::string(1, v.back()),
                                   "': expected H, M, S, m, u or n"));
   }
+  // Eight digits of hours overflow a clock's nanoseconds: beyond ten years is no deadline.
+  const double seconds = static_cast<double>(n) * unit_s;
+  if (seconds > 3.2e8) return grpc::Status::OK;
+  const auto d = std::chrono::duration<double>(seconds);
   *deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(d);
   return grpc::Status::OK;
 }

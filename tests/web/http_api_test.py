@@ -282,6 +282,11 @@ class HttpApi(unittest.TestCase):
                          "Grpc-Timeout")
         self.assertError(self.get("/v1/kernels", headers={"Grpc-Timeout": "5X"}), 400, 3,
                          "Grpc-Timeout")
+        # A passed deadline, and one too far to hold in a clock (no deadline, served).
+        self.assertError(self.post("/v1/kernels/di:value", {"states": [{"x": [0, 0]}] * 4096},
+                                   headers={"Grpc-Timeout": "1n"}), 504, 4, "deadline")
+        self.assertEqual(self.get("/v1/kernels", headers={"Grpc-Timeout": "99999999H"}).status,
+                         200)
         self.assertError(self.get("/v1/kernels", headers={"Host": "evil.example:80"}), 403, 7,
                          "Host", "loopback")
         self.assertError(self.get("/web/nothing.js"), 404, 5, "no such file")
