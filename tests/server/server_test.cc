@@ -20,6 +20,7 @@
 #include "solver/models/examples.h"
 #include "solver/problem.h"
 #include "solver/rollout.h"
+#include "solver/solver.h"
 #include "tests/server/server_process.h"
 #include "tests/solver/test_specs.h"
 #include "viab/v1/kernel_service.grpc.pb.h"
@@ -580,6 +581,56 @@ TEST_F(ServerApi, RolloutFliesTheSolversFlightAndRefusesUnboundedWork) {
     EXPECT_NE(e.status().message().find(b.field), std::string::npos) << e.status();
   }
   ExpectServing();
+}
+
+// INNER's certified strategy is served like every rule: Feedback answers the local strategy's
+// u*, and Rollout holds it for the kernel's delta without leaving the box.
+TEST_F(ServerApi, ServesInnersCertifiedStrategy) {
+  Problem p = testing::MustBuild(R"({
+    "name": "double integrator, inner",
+    "model": "double_integrator",
+    "axes": [{"name": "x", "unit": "m", "lower": -1, "upper": 1, "nodes": 101},
+             {"name": "y", "unit": "m/s", "lower": -1, "upper": 1, "nodes": 101}],
+    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": 21}],
+    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
+    "solver": {"algorithm": "INNER"}})");
+  absl::StatusOr<Kernel> inner = Solve(p);
+  ASSERT_TRUE(inner.ok()) << inner.status();
+  ASSERT_TRUE(WriteKernel(*inner, *store_ + "/inner.h5").ok());
+  for (int i = 0; i < 100 && !client_->GetKernel("inner").ok(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  v1::FeedbackPolicy certified;
+  certified.set_rule(v1::CERTIFIED);
+  FeedbackPolicy local_policy;
+  local_policy.rule = FeedbackRule::kCertified;
+  int inside = 0;
+  for (const std::vector<double>& x : std::vector<std::vector<double>>{
+           {0.0, 0.0}, {0.3, -0.2}, {-0.5, 0.4}, {0.6, 0.1}, {-0.2, -0.3}}) {
+    if (inner->Value(x) > 0) continue;
+    ++inside;
+    absl::StatusOr<std::vector<client::FeedbackAnswer>> a =
+        client_->Feedback("inner", {{x, 0.05, {}, {}, certified}});
+    ASSERT_TRUE(a.ok()) << a.status();
+    absl::StatusOr<FeedbackResult> r =
+        ComputeFeedback(*inner, *p.model, x, 0.05, nullptr, nullptr, &local_policy);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ((*a)[0].u, r->u);
+    EXPECT_EQ((*a)[0].minmax, r->minmax);
+    EXPECT_LE((*a)[0].minmax, 0);  // every cell u* reaches is viable
+    v1::RolloutRequest q;
+    q.set_kernel("inner");
+    q.mutable_start()->mutable_x()->Add(x.begin(), x.end());
+    q.set_horizon_s(5);
+    *q.mutable_policy() = certified;
+    q.set_wind(v1::WIND_RANDOM_VERTICES);
+    absl::StatusOr<v1::RolloutResponse> f = client_->Rollout(q);
+    ASSERT_TRUE(f.ok()) << f.status();
+    EXPECT_EQ(f->tau_s(), inner->stats.delta_min);
+    EXPECT_FALSE(f->left_box());
+  }
+  EXPECT_GE(inside, 3);
+  std::filesystem::remove(*store_ + "/inner.h5");
 }
 
 // A verified kernel file carries its figures to GetKernel.
