@@ -77,30 +77,34 @@ grpc::Status ParseDeadline(const httplib::Request& req, Clock::time_point* deadl
                      "n), e.g. 3S, got '",
                      Echo(v), "'"));
   }
-  std::chrono::nanoseconds d;
+  double unit_s;
   switch (v.back()) {
     case 'H':
-      d = std::chrono::hours(n);
+      unit_s = 3600;
       break;
     case 'M':
-      d = std::chrono::minutes(n);
+      unit_s = 60;
       break;
     case 'S':
-      d = std::chrono::seconds(n);
+      unit_s = 1;
       break;
     case 'm':
-      d = std::chrono::milliseconds(n);
+      unit_s = 1e-3;
       break;
     case 'u':
-      d = std::chrono::microseconds(n);
+      unit_s = 1e-6;
       break;
     case 'n':
-      d = std::chrono::nanoseconds(n);
+      unit_s = 1e-9;
       break;
     default:
       return Invalid(absl::StrCat("Grpc-Timeout header: unit '", std::string(1, v.back()),
                                   "': expected H, M, S, m, u or n"));
   }
+  // Eight digits of hours overflow a clock's nanoseconds: beyond ten years is no deadline.
+  const double seconds = static_cast<double>(n) * unit_s;
+  if (seconds > 3.2e8) return grpc::Status::OK;
+  const auto d = std::chrono::duration<double>(seconds);
   *deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(d);
   return grpc::Status::OK;
 }
@@ -334,6 +338,10 @@ struct HttpApi::Impl {
   HttpServices services;
   HttpOptions options;
   bool loopback = true;
+  // Open watch streams, each holding a pool thread: at most half the pool, so that streams
+  // never starve the unary calls (and the page) of threads.
+  std::atomic<int> streams{0};
+  int max_streams = 8;
   std::unique_ptr<httplib::Server> server;
   std::thread thread;
 
@@ -382,6 +390,13 @@ struct HttpApi::Impl {
       // A job that does not exist is a plain 404, before the stream's 200 is sent.
       v1::Job job;
       if (s.ok()) s = services.solves->GetJob(HttpCall(req, deadline), request.get(), &job);
+      if (s.ok() && streams.fetch_add(1) >= max_streams) {
+        streams.fetch_sub(1);
+        s = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                         absl::StrCat("watch: ", max_streams,
+                                      " streams are open, the most this server keeps; poll GET "
+                                      "/v1/jobs/{id} or try again later"));
+      }
       if (!s.ok()) {
         Record(e, s.error_code(), start);
         return Reply(res, s);
@@ -401,7 +416,8 @@ struct HttpApi::Impl {
             Record(e, st.error_code(), start);
             sink.done();
             return true;
-          });
+          },
+          [this](bool) { streams.fetch_sub(1); });
     });
   }
 
@@ -545,6 +561,7 @@ absl::StatusOr<std::unique_ptr<HttpApi>> HttpApi::Start(const HttpOptions& optio
   }
   httplib::Server& svr = *impl.server;
   const int threads = std::max(2, options.threads);
+  impl.max_streams = std::max(1, threads / 2);
   svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   svr.set_payload_max_length(options.max_body_bytes);
   svr.set_keep_alive_max_count(1000);
