@@ -11,6 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "base/echo.h"
 #include "google/protobuf/struct.pb.h"
 #include "google/protobuf/util/json_util.h"
 #include "server/log.h"
@@ -25,14 +26,8 @@ using google::protobuf::FieldDescriptor;
 using google::protobuf::Message;
 using Clock = std::chrono::system_clock;
 
-// Bytes of a client's value (a path, a header) an error message quotes: the rest is cut, so that
-// an error never carries an unbounded echo of its input.
-constexpr size_t kMaxEcho = 128;
-
-std::string Echo(absl::string_view s) {
-  if (s.size() <= kMaxEcho) return std::string(s);
-  return absl::StrCat(s.substr(0, kMaxEcho), "... (", s.size(), " bytes)");
-}
+// A client's value (a path, a header) quoted in an error is cut short, as the services' are.
+using base::Echo;
 
 // The page's own scripts and styles, and nothing else: no inline script, no other origin,
 // no framing, no form posting anywhere.
@@ -447,6 +442,8 @@ struct HttpApi::Impl {
     Unary("GET", "/v1/jobs/" + name, {ss, "GetJob", "id", false}, j, &SolveServiceImpl::GetJob);
     Unary("POST", "/v1/jobs/" + name + ":cancel", {ss, "CancelJob", "id", true}, j,
           &SolveServiceImpl::CancelJob);
+    Unary("DELETE", "/v1/jobs/" + name, {ss, "DeleteJob", "id", false}, j,
+          &SolveServiceImpl::DeleteJob);
     WatchJob("/v1/jobs/" + name + ":watch");
     Unary("GET", "/v1/health", {"grpc.health.v1.Health", "Check", nullptr, false}, services.health,
           &HealthServiceImpl::Check);

@@ -156,6 +156,17 @@ class HttpApi(unittest.TestCase):
         states = [json.loads(e.split("data: ", 1)[1])["state"]
                   for e in r.body.decode().split("\n\n") if e.startswith("event: job")]
         self.assertEqual(states[-1], "CANCELLED", r.body[-500:])
+        # DeleteJob over HTTP (issue 26): a finished job goes, with the token; then it is unknown.
+        self.assertError(request(self.url + "/v1/jobs/" + b["id"], "DELETE"), 401, 16,
+                         "authorization")
+        r = request(self.url + "/v1/jobs/" + b["id"], "DELETE", token=TOKEN)
+        self.assertEqual((r.status, r.json()), (200, {}))
+        self.assertError(self.get("/v1/jobs/" + b["id"]), 404, 5, b["id"])
+        # ListJobs pages (page_size and nextPageToken as query parameters / JSON fields).
+        page = self.get("/v1/jobs?page_size=1").json()
+        self.assertEqual(len(page["jobs"]), 1)
+        rest = self.get("/v1/jobs?page_size=1000&page_token=" + page["nextPageToken"]).json()
+        self.assertNotIn(page["jobs"][0]["id"], [j["id"] for j in rest["jobs"]])
 
     def test_sse_streams_progress(self):
         spec = example_spec("double_integrator.json")
