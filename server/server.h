@@ -41,6 +41,9 @@ struct ServerOptions {
   bool allow_unauthenticated = false;
   std::string tls_cert, tls_key;  // PEM files; both or neither
   std::string metrics_listen;     // HOST:PORT of the Prometheus endpoint; empty: none
+  // The largest memory budget a job may ask for (solver.memory_budget_mib), MiB; 0: no cap.
+  // viabd's default: the machine's RAM.
+  uint64_t max_job_memory_mib = 0;
   // HOST:PORT of the HTTP/JSON API and the web page (server/http_api.h); empty: none. The same
   // token and TLS as the gRPC listener, and the same refusal beyond loopback without a token.
   std::string http_listen;

@@ -402,6 +402,10 @@ class PythonClient(unittest.TestCase):
         self.assertEqual(next(g).state, viab.CANCELLED)
         g.close()
         self.assertEqual(self.client.health(), "SERVING")
+        # A finished job can be deleted (its row and files; issue 26), then it is unknown.
+        self.client.delete_job(job.id)
+        self.assertError(grpc.StatusCode.NOT_FOUND, job.id, self.client.get_job, job.id)
+        self.assertNotIn(job.id, [j.id for j in self.client.list_jobs()])
 
     # --- TLS ---
 

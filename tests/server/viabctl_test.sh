@@ -116,6 +116,13 @@ grep -q '^time=[0-9T:.-]*Z level=[a-z]* event=audit ' "$work/viabd.log" || fail 
 # Queries are not audited (they need no token).
 grep 'event=audit ' "$work/viabd.log" | grep -q 'KernelService/Value' && fail "a query was audited"
 [ "$(grep -c 'event=audit ' "$work/viabd.log")" = 7 ] || fail "expected 7 audit lines: $(grep 'event=audit ' "$work/viabd.log")"
+
+# delete-job: a finished job's row goes (token), its kernel stays; then it is unknown.
+expect_error UNAUTHENTICATED delete-job 1
+ctl --token tok delete-job 1 | grep -q "deleted job 1" || fail delete-job
+expect_error NOT_FOUND job 1
+ctl jobs | grep -q "job 1 " && fail "job 1 still listed after delete-job"
+expect_audit "level=info" "method=viab.v1.SolveService/DeleteJob" "token=valid" "job=1" "code=OK"
 # A second server on the same store is refused (it would run the same jobs), before it reads
 # the store: no kernel loaded or checksummed, and the message names the holder's pid.
 rc=0; "$viabd" --store "$work/store" --listen 127.0.0.1:0 2>"$work/err" || rc=$?
