@@ -445,6 +445,8 @@ struct HttpApi::Impl {
           &SolveServiceImpl::SubmitSolve);
     Unary("GET", "/v1/jobs", {ss, "ListJobs", nullptr, false}, j, &SolveServiceImpl::ListJobs);
     Unary("GET", "/v1/jobs/" + name, {ss, "GetJob", "id", false}, j, &SolveServiceImpl::GetJob);
+    Unary("DELETE", "/v1/jobs/" + name, {ss, "DeleteJob", "id", false}, j,
+          &SolveServiceImpl::DeleteJob);
     Unary("POST", "/v1/jobs/" + name + ":cancel", {ss, "CancelJob", "id", true}, j,
           &SolveServiceImpl::CancelJob);
     WatchJob("/v1/jobs/" + name + ":watch");

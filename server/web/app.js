@@ -882,6 +882,23 @@ function jobsView(main) {
         cancel.disabled = false;
       }
     });
+    // A finished job's row and database entry (its kernel stays in the store).
+    const remove = el("button", { class: "danger", type: "button", title: "delete the job (not its kernel)" }, "Delete");
+    remove.addEventListener("click", async () => {
+      remove.disabled = true;
+      try {
+        const r = await mutating(() => api("DELETE", "/v1/jobs/" + j.id));
+        if (r) {
+          rows.get(j.id)?.remove();
+          rows.delete(j.id);
+        } else {
+          remove.disabled = false;
+        }
+      } catch (e) {
+        notice(e.message);
+        remove.disabled = false;
+      }
+    });
     const tr = el("tr", { "data-job": j.id, "data-state": j.state },
       el("td", {}, j.id),
       el("td", {}, j.state === "SUCCEEDED"
@@ -895,7 +912,7 @@ function jobsView(main) {
       el("td", { class: "num" }, percent(p.kernelFraction || 0)),
       el("td", { class: "num" }, seconds(p.elapsedSeconds)),
       el("td", { class: "num" }, FINAL.has(j.state) ? "–" : seconds(p.etaSeconds)),
-      el("td", {}, FINAL.has(j.state) ? null : cancel));
+      el("td", {}, FINAL.has(j.state) ? remove : cancel));
     const old = rows.get(j.id);
     if (old) {
       old.replaceWith(tr);
@@ -927,7 +944,15 @@ function jobsView(main) {
 
   const load = async () => {
     try {
-      const jobs = (await api("GET", "/v1/jobs")).jobs;
+      // Every page of the list (ListJobs pages it; 100 jobs per page by default).
+      const jobs = [];
+      let token = "";
+      for (let pages = 0; pages < 50; pages++) {
+        const page = await api("GET", "/v1/jobs" + (token ? "?pageToken=" + encodeURIComponent(token) : ""));
+        jobs.push(...page.jobs);
+        token = page.nextPageToken;
+        if (!token) break;
+      }
       if (stopped) return;
       jobs.sort((a, b) => Number(a.id) - Number(b.id));
       for (const j of jobs) {

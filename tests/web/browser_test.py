@@ -91,7 +91,7 @@ class Page(unittest.TestCase):
     def jobs_view(self):
         """The jobs view with its list and examples loaded: clicks then land where aimed."""
         self.go("#/jobs")
-        self.b.wait_for("document.querySelectorAll('tr[data-job]').length >= 2 &&"
+        self.b.wait_for("document.querySelectorAll('tr[data-job]').length >= 1 &&"
                         " document.querySelectorAll('#example option').length > 1",
                         what="the job list and the examples")
 
@@ -216,6 +216,18 @@ class Page(unittest.TestCase):
         self.b.wait_for("!document.querySelector('tr[data-kernel=doomed]')",
                         what="the row gone")
         self.assertEqual(request(self.url + "/v1/kernels/doomed").status, 404)
+
+    def test_delete_a_finished_job(self):
+        self.jobs_view()
+        self.set_token(TOKEN)
+        job = next(j for j in request(self.url + "/v1/jobs").json()["jobs"]
+                   if j["name"] == "aircraft7")
+        self.b.click(f"tr[data-job=\"{job['id']}\"] button")
+        self.b.wait_for(f"!document.querySelector('tr[data-job=\"{job['id']}\"]')",
+                        what="the job's row gone")
+        self.assertEqual(request(self.url + "/v1/jobs/" + job["id"]).status, 404)
+        self.assertEqual(request(self.url + "/v1/kernels/aircraft7").status, 200,
+                         "the kernel stays")
 
     def test_verification_figures_shown(self):
         self.go("#/kernel/di_verified")

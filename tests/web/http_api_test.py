@@ -265,6 +265,60 @@ class HttpApi(unittest.TestCase):
         self.assertError(self.post(s, {"xAxis": "x", "yAxis": "y", "at": {"x": "Infinity"}}),
                          400, 3, "at[x]", "finite")
 
+    def test_defects_over_http(self):
+        """Issue 26's defects, fixed in the service code both transports share, over HTTP."""
+        f = "/v1/kernels/di:feedback"
+        self.assertError(self.post(f, {"queries": [{"state": {"x": [0, 0]}, "tau": 0.001,
+                                                    "policy": {"rule": "LOOKAHEAD",
+                                                               "lookaheadS": 1e6}}]}),
+                         400, 3, "queries[0].policy.lookahead_s")
+        self.assertError(self.post(f, {"queries": [{"state": {"x": [0, 0]}, "tau": 0.1,
+                                                    "policy": {"rule": "SAFETY_FILTER",
+                                                               "lookaheadS": 0.5,
+                                                               "nominal": [0],
+                                                               "filterMargin": -1}}]}),
+                         400, 3, "filter_margin")
+        di = example_spec("double_integrator.json")
+        for field in ("scheme", "timeStep", "algorithm", "acceleration"):
+            bad = json.loads(json.dumps(di))
+            bad["solver"][field] = 99
+            self.assertError(self.post("/v1/jobs", {"spec": bad}, token=TOKEN), 400, 3,
+                             "unknown value 99")
+        bad = json.loads(json.dumps(di))
+        bad["solver"]["memoryBudgetMib"] = str(1 << 44)
+        self.assertError(self.post("/v1/jobs", {"spec": bad}, token=TOKEN), 429, 8,
+                         "solver.memory_budget_mib")
+        self.assertError(self.post("/v1/jobs", {"spec": di, "name": "n" * 100000}, token=TOKEN),
+                         400, 3, "name")
+        self.assertError(self.get("/v1/jobs?pageSize=5000"), 400, 3, "page_size")
+        # The scheme is case-insensitive (RFC 7235).
+        for scheme in ("bearer", "BEARER"):
+            r = self.post("/v1/jobs/424242:cancel",
+                          headers={"Authorization": f"{scheme} {TOKEN}"})
+            self.assertError(r, 404, 5, "424242")
+
+    def test_list_jobs_pages_and_delete_job(self):
+        for i in range(3):
+            spec = example_spec("double_integrator.json")
+            for a in spec["axes"]:
+                a["nodes"] = 11
+            solve(self.server, spec, f"page-{i}", token=TOKEN)
+        ids, token = [], ""
+        for _ in range(100):
+            page = self.get("/v1/jobs?pageSize=2" + (f"&pageToken={token}" if token else "")).json()
+            self.assertLessEqual(len(page["jobs"]), 2)
+            ids += [j["id"] for j in page["jobs"]]
+            token = page["nextPageToken"]
+            if not token:
+                break
+        self.assertGreaterEqual(len(ids), 4)
+        self.assertEqual(ids, sorted(ids, key=int))
+        last = ids[-1]
+        self.assertError(request(self.url + "/v1/jobs/" + last, "DELETE"), 401, 16)
+        r = request(self.url + "/v1/jobs/" + last, "DELETE", token=TOKEN)
+        self.assertEqual(r.status, 200, r.body)
+        self.assertError(self.get("/v1/jobs/" + last), 404, 5, last)
+
     def test_bad_paths_methods_and_headers(self):
         self.assertError(self.get("/v1/kernel"), 404, 5, "no endpoint", "/v1/kernel")
         self.assertError(self.post("/v1/kernels/di:bogus", {}), 404, 5, "no endpoint")
@@ -290,9 +344,10 @@ class HttpApi(unittest.TestCase):
         self.assertError(self.get("/v1/kernels", headers={"Host": "evil.example:80"}), 403, 7,
                          "Host", "loopback")
         self.assertError(self.get("/web/nothing.js"), 404, 5, "no such file")
-        # The store's NOT_FOUND quotes the name it was given; bounding that echo is issue 26's
-        # defect 9, in the service code both transports share.
-        self.assertError(self.get("/v1/kernels/" + "k" * 4000), 404, 5, bounded=False)
+        # The store's NOT_FOUND quotes the name cut short (issue 26's defect 9, in the service
+        # code both transports share).
+        e = self.assertError(self.get("/v1/kernels/" + "k" * 4000), 404, 5)
+        self.assertIn("(4000 bytes)", e["message"])
         # A URI over cpp-httplib's limit.
         self.assertError(self.get("/v1/kernels/" + "k" * 20000), 414, 3, "URI", "limit")
 
