@@ -156,6 +156,17 @@ class HttpApi(unittest.TestCase):
         states = [json.loads(e.split("data: ", 1)[1])["state"]
                   for e in r.body.decode().split("\n\n") if e.startswith("event: job")]
         self.assertEqual(states[-1], "CANCELLED", r.body[-500:])
+        # DeleteJob over HTTP (issue 26): a finished job goes, with the token; then it is unknown.
+        self.assertError(request(self.url + "/v1/jobs/" + b["id"], "DELETE"), 401, 16,
+                         "authorization")
+        r = request(self.url + "/v1/jobs/" + b["id"], "DELETE", token=TOKEN)
+        self.assertEqual((r.status, r.json()), (200, {}))
+        self.assertError(self.get("/v1/jobs/" + b["id"]), 404, 5, b["id"])
+        # ListJobs pages (page_size and nextPageToken as query parameters / JSON fields).
+        page = self.get("/v1/jobs?page_size=1").json()
+        self.assertEqual(len(page["jobs"]), 1)
+        rest = self.get("/v1/jobs?page_size=1000&page_token=" + page["nextPageToken"]).json()
+        self.assertNotIn(page["jobs"][0]["id"], [j["id"] for j in rest["jobs"]])
 
     def test_sse_streams_progress(self):
         spec = example_spec("double_integrator.json")
@@ -297,7 +308,8 @@ class HttpApi(unittest.TestCase):
                           headers={"Authorization": f"{scheme} {TOKEN}"})
             self.assertError(r, 404, 5, "424242")
 
-    def test_list_jobs_pages_and_delete_job(self):
+    def test_list_jobs_pages_in_order(self):
+        """Every page walked with the lowerCamelCase parameters (test_jobs_* deletes a job)."""
         for i in range(3):
             spec = example_spec("double_integrator.json")
             for a in spec["axes"]:
@@ -313,11 +325,7 @@ class HttpApi(unittest.TestCase):
                 break
         self.assertGreaterEqual(len(ids), 4)
         self.assertEqual(ids, sorted(ids, key=int))
-        last = ids[-1]
-        self.assertError(request(self.url + "/v1/jobs/" + last, "DELETE"), 401, 16)
-        r = request(self.url + "/v1/jobs/" + last, "DELETE", token=TOKEN)
-        self.assertEqual(r.status, 200, r.body)
-        self.assertError(self.get("/v1/jobs/" + last), 404, 5, last)
+        self.assertEqual(len(ids), len(set(ids)))
 
     def test_bad_paths_methods_and_headers(self):
         self.assertError(self.get("/v1/kernel"), 404, 5, "no endpoint", "/v1/kernel")
