@@ -104,6 +104,23 @@ void FillCandidates(const std::vector<Variable>& vars, const CandidateSet& set,
   }
 }
 
+// A kernel's axes and candidate sets, as GetKernel and Rollout describe them.
+void FillLayout(const Kernel& k, google::protobuf::RepeatedPtrField<v1::AxisInfo>* axes,
+                google::protobuf::RepeatedPtrField<v1::CandidateValues>* controls,
+                google::protobuf::RepeatedPtrField<v1::CandidateValues>* disturbances) {
+  for (const GridAxis& a : k.grid.axes()) {
+    v1::AxisInfo* ai = axes->Add();
+    ai->set_name(a.name);
+    ai->set_unit(a.unit);
+    ai->set_lower(a.lower);
+    ai->set_upper(a.upper);
+    ai->set_nodes(a.nodes);
+    ai->set_boundary(BoundaryToProto(a.boundary));
+  }
+  FillCandidates(k.control_variables, k.controls, controls);
+  FillCandidates(k.disturbance_variables, k.disturbances, disturbances);
+}
+
 absl::Status CheckBatch(int size, int max_batch, const char* field) {
   if (size == 0) return absl::InvalidArgumentError(absl::StrCat(field, ": empty batch"));
   if (size > max_batch) {
@@ -204,17 +221,7 @@ grpc::Status KernelServiceImpl::GetKernel(const Call&, const v1::GetKernelReques
   info->set_title(k.name);
   info->set_model(k.model);
   for (const auto& [name, value] : k.parameters) (*info->mutable_parameters())[name] = value;
-  for (const GridAxis& a : k.grid.axes()) {
-    v1::AxisInfo* ai = info->add_axes();
-    ai->set_name(a.name);
-    ai->set_unit(a.unit);
-    ai->set_lower(a.lower);
-    ai->set_upper(a.upper);
-    ai->set_nodes(a.nodes);
-    ai->set_boundary(BoundaryToProto(a.boundary));
-  }
-  FillCandidates(k.control_variables, k.controls, info->mutable_controls());
-  FillCandidates(k.disturbance_variables, k.disturbances, info->mutable_disturbances());
+  FillLayout(k, info->mutable_axes(), info->mutable_controls(), info->mutable_disturbances());
   info->set_spec_json(k.spec_json);
   v1::SolverStats* s = info->mutable_stats();
   s->set_scheme(SchemeName(k.stats.scheme));
@@ -349,17 +356,8 @@ grpc::Status KernelServiceImpl::Rollout(const Call& call, const v1::RolloutReque
     return ToGrpc(r.status());
   }
   response->set_kernel(l.name);
-  for (const GridAxis& a : k.grid.axes()) {
-    v1::AxisInfo* ai = response->add_axes();
-    ai->set_name(a.name);
-    ai->set_unit(a.unit);
-    ai->set_lower(a.lower);
-    ai->set_upper(a.upper);
-    ai->set_nodes(a.nodes);
-    ai->set_boundary(BoundaryToProto(a.boundary));
-  }
-  FillCandidates(k.control_variables, k.controls, response->mutable_controls());
-  FillCandidates(k.disturbance_variables, k.disturbances, response->mutable_disturbances());
+  FillLayout(k, response->mutable_axes(), response->mutable_controls(),
+             response->mutable_disturbances());
   response->set_tau_s(r->tau);
   response->set_horizon_s(horizon);
   for (const RolloutSample& x : r->samples) {

@@ -15,6 +15,7 @@
 #include "base/echo.h"
 #include "base/status_macros.h"
 #include "server/log.h"
+#include "solver/discriminating_scheme.h"
 #include "solver/kernel_io.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
@@ -207,6 +208,10 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
                                       ? absl::StatusCode::kInvalidArgument
                                       : problem.status().code();
     return absl::Status(code, absl::StrCat("spec: ", problem.status().message()));
+  }
+  // OUTER's and INNER's step against their tables (the bounds are estimated: milliseconds).
+  if (absl::Status step = CheckKernelStep(*problem); !step.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("spec: ", step.message()));
   }
   auto e = std::make_shared<Entry>();
   {

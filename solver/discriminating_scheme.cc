@@ -1045,11 +1045,9 @@ int GhostLayers(const Problem& problem) {
   return static_cast<int>(std::ceil(motion) + std::ceil(window)) + 1;
 }
 
-absl::StatusOr<std::unique_ptr<Scheme>> MakeDiscriminatingScheme(
-    const Problem& problem, const std::vector<float>* initial) {
-  const double fixed =
-      problem.settings.time_step == TimeStepKind::kFixed ? problem.settings.fixed_delta : 0.0;
-  KernelGeometry geo = ComputeKernelGeometry(problem, fixed);
+namespace {
+
+absl::Status CheckStep(const Problem& problem, const KernelGeometry& geo) {
   for (int i = 0; i < problem.grid.dims(); ++i) {
     if (geo.bounds.bounds.speed[i] * geo.delta / problem.grid.spacing(i) > kMaxDisplacementCells) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -1058,6 +1056,26 @@ absl::StatusOr<std::unique_ptr<Scheme>> MakeDiscriminatingScheme(
           " cells a step; at most ", kMaxDisplacementCells, " are tabulated"));
     }
   }
+  return absl::OkStatus();
+}
+
+KernelGeometry ProblemGeometry(const Problem& problem) {
+  const double fixed =
+      problem.settings.time_step == TimeStepKind::kFixed ? problem.settings.fixed_delta : 0.0;
+  return ComputeKernelGeometry(problem, fixed);
+}
+
+}  // namespace
+
+absl::Status CheckKernelStep(const Problem& problem) {
+  if (problem.settings.algorithm == AlgorithmKind::kUpwind) return absl::OkStatus();
+  return CheckStep(problem, ProblemGeometry(problem));
+}
+
+absl::StatusOr<std::unique_ptr<Scheme>> MakeDiscriminatingScheme(
+    const Problem& problem, const std::vector<float>* initial) {
+  KernelGeometry geo = ProblemGeometry(problem);
+  RETURN_IF_ERROR(CheckStep(problem, geo));
   auto scheme = std::make_unique<DiscriminatingScheme>(
       problem, std::move(geo), ResolveThreads(problem.settings.threads, problem.grid.size()));
   absl::Status s = scheme->Init(initial);

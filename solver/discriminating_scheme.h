@@ -73,6 +73,11 @@ KernelGeometry ComputeKernelGeometry(const Problem& problem, double delta = 0);
 // its window, and one more.
 int GhostLayers(const Problem& problem);
 
+// OUTER/INNER: the step's largest displacement fits the tables (a FIXED delta can break it;
+// the error names solver.fixed_delta_s). A submit calls it so that such a spec is refused
+// before it becomes a job; MakeDiscriminatingScheme checks the same. OK for UPWIND.
+absl::Status CheckKernelStep(const Problem& problem);
+
 absl::StatusOr<std::unique_ptr<Scheme>> MakeDiscriminatingScheme(const Problem& problem,
                                                                  const std::vector<float>* initial);
 

@@ -40,6 +40,26 @@ head -c 3000 "$tmp/di.h5" >"$tmp/trunc.h5"
 "$bin" info "$tmp/trunc.h5" 2>"$tmp/trunc.err"
 check "truncated kernel refused" test $? -ne 0
 check "truncated kernel named" contains "$tmp/trunc.err" "trunc.h5"
+# A file whose values hold a NaN, its checksums made to match (issue 26, defect 2):
+# no kernel with non-finite values is ever loaded; the error names the node.
+/usr/bin/python3 - "$tmp/di.h5" "$tmp/nan.h5" <<'PY'
+import shutil, struct, sys, zlib
+import h5py, numpy as np
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], "r+") as f:
+    v = f["value"][...]
+    v.flat[7] = np.nan
+    f["value"][...] = v
+    f["value"].attrs.modify("crc32", np.uint32(zlib.crc32(v.astype("<f4").tobytes())))
+with open(sys.argv[2], "r+b") as f:  # the 512-byte user block: magic, length (8), crc32 (4)
+    body = f.read()[512:]
+    f.seek(8)
+    f.write(struct.pack("<Q", len(body)))
+    f.write(struct.pack("<I", zlib.crc32(body) & 0xFFFFFFFF))
+PY
+"$bin" info "$tmp/nan.h5" >/dev/null 2>"$tmp/nan.err"
+check "a NaN value is refused on loading" test $? -ne 0
+check "the NaN's node is named" contains "$tmp/nan.err" "value: node 7"
 "$bin" slice "$tmp/di.h5" --x x --y nope -o "$tmp/s.png" 2>"$tmp/slice.err"
 check "slice names a bad axis" contains "$tmp/slice.err" "no axis 'nope'"
 # The double integrator's kernel: the origin is inside, (0.9, 0.9) cannot stop before x = 1.

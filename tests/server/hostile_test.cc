@@ -402,6 +402,14 @@ TEST_F(Hostile, ACflViolatingFixedStepIsRefusedAtSubmit) {
   v1::Job job;
   EXPECT_REFUSED(Submit(spec, "cfl", &job), grpc::StatusCode::INVALID_ARGUMENT,
                  "solver.fixed_delta_s: 10 s violates the CFL condition");
+  // OUTER and INNER have no CFL condition but tables of at most 100 cells a step: a step
+  // beyond them is refused at submit too, not left to fail as a job.
+  for (v1::Algorithm algorithm : {v1::OUTER, v1::INNER}) {
+    spec.mutable_solver()->set_algorithm(algorithm);
+    spec.mutable_solver()->set_fixed_delta_s(1000);
+    EXPECT_REFUSED(Submit(spec, "step", &job), grpc::StatusCode::INVALID_ARGUMENT,
+                   "solver.fixed_delta_s: 1000 s moves axis");
+  }
 }
 
 // Defect 7 and the prefix style: negative filter levels and a negative look-ahead are refused,

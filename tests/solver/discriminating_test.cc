@@ -16,24 +16,8 @@
 namespace viab {
 namespace {
 
+using testing::DoubleIntegratorAlgorithmJson;
 using testing::MustBuild;
-
-// The double integrator with 21 control candidates (the outer claim's quantisation term is
-// a gap of 0.1, not the whole range) against the wind's two vertices.
-std::string DoubleIntegrator(int nodes, const std::string& algorithm, int controls = 21) {
-  return absl::StrFormat(R"({
-    "name": "double integrator",
-    "model": "double_integrator",
-    "axes": [
-      {"name": "x", "lower": -1, "upper": 1, "nodes": %d},
-      {"name": "y", "lower": -1, "upper": 1, "nodes": %d}
-    ],
-    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": %d}],
-    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
-    "solver": {"algorithm": "%s"}
-  })",
-                         nodes, nodes, controls, algorithm);
-}
 
 Kernel MustSolve(const Problem& p) {
   absl::StatusOr<Kernel> k = Solve(p);
@@ -65,8 +49,8 @@ TEST(DiscriminatingTest, InnerInsideExactInsideOuterAtFourResolutions) {
   double last_outer_excess = 1, last_inner_miss = 1;
   for (int nodes : {51, 101, 201, 401}) {
     SCOPED_TRACE(nodes);
-    const Kernel outer = MustSolve(MustBuild(DoubleIntegrator(nodes, "OUTER")));
-    const Kernel inner = MustSolve(MustBuild(DoubleIntegrator(nodes, "INNER")));
+    const Kernel outer = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(nodes, "OUTER")));
+    const Kernel inner = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(nodes, "INNER")));
     EXPECT_EQ(outer.stats.stop_reason, StopReason::kFixedPoint);
     EXPECT_EQ(inner.stats.stop_reason, StopReason::kFixedPoint);
     EXPECT_EQ(outer.stats.soundness, Soundness::kOuter);
@@ -91,14 +75,14 @@ TEST(DiscriminatingTest, InnerInsideExactInsideOuterAtFourResolutions) {
 TEST(DiscriminatingTest, VertexControlsStayOuter) {
   // With only u = +-1 the quantisation term covers the whole control range: looser, still
   // outer.
-  const Kernel outer = MustSolve(MustBuild(DoubleIntegrator(101, "OUTER", 2)));
+  const Kernel outer = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(101, "OUTER", 2)));
   EXPECT_EQ(Classify(outer).missed, 0);
 }
 
 TEST(DiscriminatingTest, TheFixedPointIsExact) {
   for (const char* algorithm : {"OUTER", "INNER"}) {
     SCOPED_TRACE(algorithm);
-    const Problem p = MustBuild(DoubleIntegrator(101, algorithm));
+    const Problem p = MustBuild(DoubleIntegratorAlgorithmJson(101, algorithm));
     const Kernel k = MustSolve(p);
     ASSERT_EQ(k.stats.stop_reason, StopReason::kFixedPoint);
     // One more sweep from the result changes no node, and the values are levels of g (or
@@ -115,7 +99,7 @@ TEST(DiscriminatingTest, TheFixedPointIsExact) {
 TEST(DiscriminatingTest, NestedLevelSetsAreKernelsOfScaledBoxes) {
   // {V <= lambda} of the outer solve on the box equals the outer kernel of G_lambda, which
   // grows with lambda: check the sets are nested and the largest holds the smallest.
-  const Kernel k = MustSolve(MustBuild(DoubleIntegrator(101, "OUTER")));
+  const Kernel k = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(101, "OUTER")));
   int64_t previous = 0;
   for (double lambda : {-0.6, -0.4, -0.2, 0.0}) {
     int64_t count = 0;
@@ -156,7 +140,7 @@ TEST(DiscriminatingTest, LinearChainInnerInsideOuter) {
 
 TEST(DiscriminatingTest, DeclaredBoundsHold) {
   for (const std::string& json :
-       {DoubleIntegrator(11, "OUTER"),
+       {DoubleIntegratorAlgorithmJson(11, "OUTER"),
         std::string(R"({"model": "linear_chain", "parameters": {"states": 4},
           "axes": [{"lower": -1, "upper": 1, "nodes": 3}, {"lower": -2, "upper": 1, "nodes": 3},
                    {"lower": -1, "upper": 3, "nodes": 3}, {"lower": -1, "upper": 1, "nodes": 3}],
@@ -212,7 +196,7 @@ TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
         Case{R"("algorithm": "OUTER", "time_step": "LOCAL_CFL")", "solver.time_step"},
         Case{R"("algorithm": "OUTER", "acceleration": "TAIL_EXTRAPOLATION")",
              "solver.acceleration"}}) {
-    std::string json = DoubleIntegrator(11, "OUTER");
+    std::string json = DoubleIntegratorAlgorithmJson(11, "OUTER");
     json.replace(json.find(R"("algorithm": "OUTER")"), 20, c.solver);
     absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(json);
     ASSERT_TRUE(spec.ok()) << spec.status();
@@ -236,7 +220,7 @@ TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
 }
 
 TEST(DiscriminatingTest, TheFileRecordsAlgorithmAndSoundness) {
-  const Kernel k = MustSolve(MustBuild(DoubleIntegrator(21, "INNER")));
+  const Kernel k = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(21, "INNER")));
   const std::string path = ::testing::TempDir() + "/inner.h5";
   ASSERT_TRUE(WriteKernel(k, path).ok());
   absl::StatusOr<Kernel> back = ReadKernel(path);
@@ -251,7 +235,7 @@ TEST(DiscriminatingTest, TheFileRecordsAlgorithmAndSoundness) {
 TEST(DiscriminatingTest, GeometryFollowsItsFormulas) {
   // Double integrator, 101 nodes (h = 0.02), M = (1, 1.5), L_xy = 1, |df_y/du| = 1, control
   // gap 0.1; at delta = 0.1: rho_x = h + delta h / 2 + delta^2 M_y / 2, rho_y = h + delta 0.05.
-  Problem p = MustBuild(DoubleIntegrator(101, "OUTER"));
+  Problem p = MustBuild(DoubleIntegratorAlgorithmJson(101, "OUTER"));
   const KernelGeometry g = ComputeKernelGeometry(p, 0.1);
   EXPECT_NEAR(g.margin[0], 0.02 + 0.1 * 0.01 + 0.01 * 1.5 / 2, 1e-12);
   EXPECT_NEAR(g.margin[1], 0.02 + 0.1 * 0.05, 1e-12);
@@ -270,13 +254,13 @@ TEST(DiscriminatingTest, GeometryFollowsItsFormulas) {
 // 94.63 %, 63 exact-kernel nodes lost) stops at a smaller, unsound set. A resume across
 // algorithms or deltas is refused by name; one of the same iteration reaches the fresh result.
 TEST(DiscriminatingTest, ResumeContinuesOnlyTheSameIteration) {
-  const Problem outer = MustBuild(DoubleIntegrator(101, "OUTER"));
-  const Kernel upwind = MustSolve(MustBuild(DoubleIntegrator(101, "UPWIND")));
+  const Problem outer = MustBuild(DoubleIntegratorAlgorithmJson(101, "OUTER"));
+  const Kernel upwind = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(101, "UPWIND")));
   absl::StatusOr<Kernel> across = Solve(outer, {}, &upwind);
   ASSERT_FALSE(across.ok());
   EXPECT_NE(across.status().message().find("algorithm upwind"), std::string::npos)
       << across.status();
-  const Kernel inner = MustSolve(MustBuild(DoubleIntegrator(101, "INNER")));
+  const Kernel inner = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(101, "INNER")));
   EXPECT_FALSE(Solve(outer, {}, &inner).ok());
 
   Problem other_delta = outer;
@@ -304,7 +288,7 @@ TEST(DiscriminatingTest, ResumeContinuesOnlyTheSameIteration) {
 TEST(DiscriminatingTest, OnlyTheFixedPointKeepsTheClaim) {
   for (const char* algorithm : {"OUTER", "INNER"}) {
     SCOPED_TRACE(algorithm);
-    Problem p = MustBuild(DoubleIntegrator(101, algorithm));
+    Problem p = MustBuild(DoubleIntegratorAlgorithmJson(101, algorithm));
     p.settings.max_iterations = 5;
     const Kernel k = MustSolve(p);
     ASSERT_EQ(k.stats.stop_reason, StopReason::kMaxIterations);
@@ -326,7 +310,7 @@ TEST(DiscriminatingTest, OnlyTheFixedPointKeepsTheClaim) {
     EXPECT_EQ(back->stats.soundness, Soundness::kNone);
   }
   // The same stop by wall time, and a checkpoint handed out during the solve.
-  Problem p = MustBuild(DoubleIntegrator(101, "INNER"));
+  Problem p = MustBuild(DoubleIntegratorAlgorithmJson(101, "INNER"));
   p.settings.max_wall_time = 1e-9;
   const Kernel k = MustSolve(p);
   EXPECT_EQ(k.stats.stop_reason, StopReason::kMaxWallTime);
@@ -339,14 +323,14 @@ TEST(DiscriminatingTest, OnlyTheFixedPointKeepsTheClaim) {
 // stays outer and its excess falls under refinement, below the 21 candidates' at 401 nodes.
 TEST(DiscriminatingTest, IntervalControlsStayOuterAndTighten) {
   auto interval = [](int nodes) {
-    std::string json = DoubleIntegrator(nodes, "OUTER", 2);
+    std::string json = DoubleIntegratorAlgorithmJson(nodes, "OUTER", 2);
     json.replace(json.find(R"("algorithm": "OUTER")"), 20,
                  R"("algorithm": "OUTER", "interval_controls": true)");
     return json;
   };
   const Kernel coarse = MustSolve(MustBuild(interval(101)));
   const Kernel fine = MustSolve(MustBuild(interval(401)));
-  const Kernel candidates = MustSolve(MustBuild(DoubleIntegrator(401, "OUTER", 21)));
+  const Kernel candidates = MustSolve(MustBuild(DoubleIntegratorAlgorithmJson(401, "OUTER", 21)));
   for (const Kernel* k : {&coarse, &fine}) {
     EXPECT_EQ(k->stats.soundness, Soundness::kOuter);
     EXPECT_EQ(k->stats.stop_reason, StopReason::kFixedPoint);
@@ -362,7 +346,7 @@ TEST(DiscriminatingTest, IntervalControlsStayOuterAndTighten) {
   EXPECT_LT(excess_fine, excess_candidates);
 
   // Only OUTER takes them, and a resume keeps the choice.
-  std::string upwind = DoubleIntegrator(21, "UPWIND");
+  std::string upwind = DoubleIntegratorAlgorithmJson(21, "UPWIND");
   upwind.replace(upwind.find(R"("algorithm": "UPWIND")"), 21,
                  R"("algorithm": "UPWIND", "interval_controls": true)");
   absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(upwind);
@@ -371,7 +355,7 @@ TEST(DiscriminatingTest, IntervalControlsStayOuterAndTighten) {
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("solver.interval_controls"), std::string::npos)
       << refused.status();
-  const Problem plain = MustBuild(DoubleIntegrator(101, "OUTER", 2));
+  const Problem plain = MustBuild(DoubleIntegratorAlgorithmJson(101, "OUTER", 2));
   absl::StatusOr<Kernel> resumed = Solve(plain, {}, &coarse);
   ASSERT_FALSE(resumed.ok());
   EXPECT_NE(resumed.status().message().find("interval_controls"), std::string::npos)

@@ -19,22 +19,8 @@
 namespace viab {
 namespace {
 
+using testing::DoubleIntegratorAlgorithmJson;
 using testing::MustBuild;
-
-std::string DoubleIntegrator(int nodes, const std::string& algorithm, int controls = 21) {
-  return absl::StrFormat(R"({
-    "name": "double integrator",
-    "model": "double_integrator",
-    "axes": [
-      {"name": "x", "unit": "m", "lower": -1, "upper": 1, "nodes": %d},
-      {"name": "y", "unit": "m/s", "lower": -1, "upper": 1, "nodes": %d}
-    ],
-    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": %d}],
-    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
-    "solver": {"algorithm": "%s"}
-  })",
-                         nodes, nodes, controls, algorithm);
-}
 
 struct Solved {
   Problem problem;
@@ -43,7 +29,7 @@ struct Solved {
 
 const Solved& Inner() {
   static const Solved* s = [] {
-    auto* out = new Solved{MustBuild(DoubleIntegrator(101, "INNER")), {}};
+    auto* out = new Solved{MustBuild(DoubleIntegratorAlgorithmJson(101, "INNER")), {}};
     absl::StatusOr<Kernel> k = Solve(out->problem);
     EXPECT_TRUE(k.ok()) << k.status();
     out->kernel = *std::move(k);
@@ -54,7 +40,7 @@ const Solved& Inner() {
 
 const Solved& Upwind() {
   static const Solved* s = [] {
-    auto* out = new Solved{MustBuild(DoubleIntegrator(101, "UPWIND", 2)), {}};
+    auto* out = new Solved{MustBuild(DoubleIntegratorAlgorithmJson(101, "UPWIND", 2)), {}};
     absl::StatusOr<Kernel> k = Solve(out->problem);
     EXPECT_TRUE(k.ok()) << k.status();
     out->kernel = *std::move(k);

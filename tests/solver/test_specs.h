@@ -29,6 +29,24 @@ inline std::string DoubleIntegratorJson(int nodes, double a = 1.0, double b = 0.
                          nodes, nodes, -a, a, -b, b, scheme, extra_solver);
 }
 
+// The same game for the kernel algorithms: u with `controls` candidates against the wind's
+// two vertices, solver.algorithm as given (UPWIND, OUTER, INNER).
+inline std::string DoubleIntegratorAlgorithmJson(int nodes, const std::string& algorithm,
+                                                 int controls = 21) {
+  return absl::StrFormat(R"({
+    "name": "double integrator",
+    "model": "double_integrator",
+    "axes": [
+      {"name": "x", "unit": "m", "lower": -1, "upper": 1, "nodes": %d},
+      {"name": "y", "unit": "m/s", "lower": -1, "upper": 1, "nodes": %d}
+    ],
+    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": %d}],
+    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
+    "solver": {"algorithm": "%s"}
+  })",
+                         nodes, nodes, controls, algorithm);
+}
+
 // The example games, registered once for the tests of this binary.
 inline const ModelRegistry& ExampleModels() {
   static const ModelRegistry* models = [] {
