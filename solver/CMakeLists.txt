@@ -25,7 +25,8 @@ add_library(viab_solver
   models/examples.cc
   models/double_integrator.cc
   models/air3d.cc
-  models/linear_chain.cc)
+  models/linear_chain.cc
+  models/lag_integrator.cc)
 viab_target_includes(viab_solver solver)  # with solver/models; solver/mpi is viab_solver_mpi's
 target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span

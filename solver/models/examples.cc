@@ -7,11 +7,13 @@ namespace viab {
 absl::Status RegisterDoubleIntegrator(ModelRegistry& registry);
 absl::Status RegisterAir3d(ModelRegistry& registry);
 absl::Status RegisterLinearChain(ModelRegistry& registry);
+absl::Status RegisterLagIntegrator(ModelRegistry& registry);
 
 absl::Status RegisterExampleModels(ModelRegistry& registry) {
   RETURN_IF_ERROR(RegisterDoubleIntegrator(registry));
   RETURN_IF_ERROR(RegisterAir3d(registry));
-  return RegisterLinearChain(registry);
+  RETURN_IF_ERROR(RegisterLinearChain(registry));
+  return RegisterLagIntegrator(registry);
 }
 
 }  // namespace viab

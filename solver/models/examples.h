@@ -2,6 +2,7 @@
 //   double_integrator  x' = y, y' = u + v (closed-form kernel, docs/validation.md)
 //   air3d              the pursuit-evasion game of Mitchell, Bayen & Tomlin (2005)
 //   linear_chain       an n-state (2..8) damped chain for benchmarks
+//   lag_integrator     x' = y + v, y' = k (u - y) (closed-form kernel; y is a declared lag)
 #ifndef VIAB_SOLVER_MODELS_EXAMPLES_H_
 #define VIAB_SOLVER_MODELS_EXAMPLES_H_
 
@@ -9,7 +10,7 @@
 
 namespace viab {
 
-// Registers double_integrator, air3d and linear_chain; the first Register error (a name
+// Registers double_integrator, air3d, linear_chain and lag_integrator; the first Register error (a name
 // already taken) is returned.
 absl::Status RegisterExampleModels(ModelRegistry& registry);
 
@@ -17,6 +18,10 @@ absl::Status RegisterExampleModels(ModelRegistry& registry);
 // state can stop before either wall iff x + y|y| / (2 (a - b)) stays in [-1, 1] (box
 // |x| <= 1, |y| <= 1).
 bool DoubleIntegratorViable(double x, double y, double a_minus_b);
+
+// The lag integrator's kernel in closed form (|u| <= 1, |v| <= b < 1, box |x| <= 1, |y| <= 1):
+// the full brake against the worst wind stops x before either wall.
+bool LagIntegratorViable(double x, double y, double b, double k);
 
 }  // namespace viab
 

@@ -1,6 +1,7 @@
 // The outer and inner kernel algorithms (solver/discriminating_scheme.h) against kernels known
 // in closed form, and their fixed point, bounds, spec checks and file record.
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,12 +32,16 @@ struct Classified {
   int64_t missed = 0;         // in the exact kernel, not called viable
 };
 
-Classified Classify(const Kernel& k) {
+// Against a closed-form kernel of a 2-state game (the double integrator's by default).
+Classified Classify(
+    const Kernel& k, const std::function<bool(double, double)>& in_exact = [](double x, double y) {
+      return DoubleIntegratorViable(x, y, 0.5);
+    }) {
   Classified c;
   std::vector<double> x(2);
   for (int64_t node = 0; node < k.grid.size(); ++node) {
     k.grid.Coordinates(node, absl::MakeSpan(x));
-    const bool exact = DoubleIntegratorViable(x[0], x[1], 0.5);
+    const bool exact = in_exact(x[0], x[1]);
     const bool viable = k.values[node] <= 0;
     c.exact += exact;
     c.outside_exact += viable && !exact;
@@ -360,6 +365,39 @@ TEST(DiscriminatingTest, IntervalControlsStayOuterAndTighten) {
   ASSERT_FALSE(resumed.ok());
   EXPECT_NE(resumed.status().message().find("interval_controls"), std::string::npos)
       << resumed.status();
+}
+
+// The exact lags' margins (docs/solver.md, "Exact lags") on the smallest game with a declared
+// lag and a closed-form kernel: x' = y + v, y' = k (u - y). Inner inside exact inside outer,
+// node by node, with interval controls and without, at two resolutions.
+TEST(DiscriminatingTest, ExactLagsKeepInnerInsideExactInsideOuter) {
+  auto spec = [](int nodes, const char* algorithm, bool interval) {
+    return absl::StrFormat(R"({
+    "model": "lag_integrator", "parameters": {"k": 2},
+    "axes": [{"name": "x", "lower": -1, "upper": 1, "nodes": %d},
+             {"name": "y", "lower": -1, "upper": 1, "nodes": %d}],
+    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": 21}],
+    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
+    "solver": {"algorithm": "%s", "interval_controls": %s}
+  })",
+                           nodes, nodes, algorithm, interval ? "true" : "false");
+  };
+  const auto exact = [](double x, double y) { return LagIntegratorViable(x, y, 0.5, 2.0); };
+  for (int nodes : {101, 201}) {
+    SCOPED_TRACE(nodes);
+    const Kernel inner = MustSolve(MustBuild(spec(nodes, "INNER", false)));
+    EXPECT_NE(inner.stats.description.find("one-step error"), std::string::npos);
+    const Classified i = Classify(inner, exact);
+    EXPECT_EQ(inner.stats.soundness, Soundness::kInner);
+    EXPECT_EQ(i.outside_exact, 0) << "inner kernel nodes outside the exact kernel";
+    EXPECT_GT(i.exact - i.missed, 0) << "the inner kernel is empty";
+    for (bool interval : {false, true}) {
+      SCOPED_TRACE(interval);
+      const Kernel outer = MustSolve(MustBuild(spec(nodes, "OUTER", interval)));
+      EXPECT_EQ(outer.stats.soundness, Soundness::kOuter);
+      EXPECT_EQ(Classify(outer, exact).missed, 0) << "exact kernel nodes the outer kernel misses";
+    }
+  }
 }
 
 }  // namespace
