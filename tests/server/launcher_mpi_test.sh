@@ -104,12 +104,15 @@ sys.exit(0 if (a <= 0) == (b <= 0) and abs(a - b) <= 1e-4 else 1)" "$served" "$l
 done
 
 phase cancel
-# A longer solve (the 7-D aircraft at 12x12x5^5: ~1 s setup, ~550 sweeps, ~12 s): progress flows
-# from the command's lines to GetJob; cancel ends it CANCELLED with nothing left behind.
+# A longer solve (the 7-D aircraft at 12x12x5^5: ~1 s setup, tens of ms a sweep): progress flows
+# from the command's lines to GetJob; cancel ends it CANCELLED with nothing left behind. Its
+# tolerance is out of reach, so that it runs until a phase ends it: at its default it converged
+# in ~550 sweeps, and on a quiet machine the resumed job 3 could finish before "resume" cancels it.
 python3 -c "
 import json, sys
 d = json.load(open(sys.argv[1]))
 [a.update(nodes=n) for a, n in zip(d['axes'], [12, 12, 5, 5, 5, 5, 5])]
+d.setdefault('solver', {})['tolerance'] = 1e-15
 json.dump(d, open(sys.argv[2], 'w'))" "$src/examples/reduced_aircraft_paper.json" "$work/long.json"
 ctl solve "$work/long.json" --name long >/dev/null
 check "cancel: progress reaches GetJob" wait_for 30 progressing 2
