@@ -20,3 +20,8 @@ target_link_libraries(kernel_algorithms_bench PRIVATE viab_reduced_model viab_ba
                                                       benchmark::benchmark viab_warnings)
 target_compile_definitions(kernel_algorithms_bench
                            PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+
+add_executable(verify_bench verify_bench.cc)
+target_link_libraries(verify_bench PRIVATE viab_reduced_model viab_base benchmark::benchmark
+                                           viab_warnings)
+target_compile_definitions(verify_bench PRIVATE VIAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

@@ -137,6 +137,58 @@ absl::Status CheckStructure(const Dynamics& model, absl::Span<const double> x_lo
   return absl::OkStatus();
 }
 
+void Dynamics::EvaluateTable(absl::Span<const double> x, absl::Span<const double> control_rows,
+                             absl::Span<const double> disturbance_rows,
+                             absl::Span<double> out) const {
+  const size_t n = states().size(), nu = controls().size(), nv = disturbances().size();
+  const size_t na = nu > 0 ? control_rows.size() / nu : 1;
+  const size_t nb = nv > 0 ? disturbance_rows.size() / nv : 1;
+  for (size_t a = 0; a < na; ++a) {
+    for (size_t b = 0; b < nb; ++b) {
+      Evaluate(x, control_rows.subspan(a * nu, nu), disturbance_rows.subspan(b * nv, nv),
+               out.subspan((a * nb + b) * n, n));
+    }
+  }
+}
+
+absl::Status CheckEvaluateTable(const Dynamics& model, const BoundsBox& box, int samples,
+                                int pairs) {
+  const size_t n = model.states().size(), nu = model.controls().size(),
+               nv = model.disturbances().size();
+  std::mt19937_64 rng(777);
+  auto draw = [&rng](const std::vector<double>& lo, const std::vector<double>& hi, int rows) {
+    std::vector<double> out;
+    for (int r = 0; r < rows; ++r) {
+      for (size_t i = 0; i < lo.size(); ++i) {
+        out.push_back(std::uniform_real_distribution<double>(lo[i], hi[i])(rng));
+      }
+    }
+    return out;
+  };
+  std::vector<double> table(pairs * pairs * n), f(n);
+  for (int k = 0; k < samples; ++k) {
+    const std::vector<double> x = draw(box.x_lower, box.x_upper, 1);
+    const std::vector<double> u = draw(box.u_lower, box.u_upper, pairs);
+    const std::vector<double> v = draw(box.v_lower, box.v_upper, pairs);
+    model.EvaluateTable(x, u, v, absl::MakeSpan(table));
+    for (int a = 0; a < pairs; ++a) {
+      for (int b = 0; b < pairs; ++b) {
+        model.Evaluate(x, absl::MakeConstSpan(u).subspan(a * nu, nu),
+                       absl::MakeConstSpan(v).subspan(b * nv, nv), absl::MakeSpan(f));
+        for (size_t i = 0; i < n; ++i) {
+          const double t = table[(a * pairs + b) * n + i];
+          if (!(t == f[i]) && !(std::isnan(t) && std::isnan(f[i]))) {
+            return absl::InternalError(
+                absl::StrCat("EvaluateTable: f_", i, " (", model.states()[i].name, ") of pair (", a,
+                             ", ", b, ") at sample ", k, " is ", t, ", Evaluate gives ", f[i]));
+          }
+        }
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::Status CheckLinearLags(const Dynamics& model, const BoundsBox& box, int samples) {
   const int n = static_cast<int>(model.states().size());
   std::mt19937_64 rng(4242);

@@ -62,6 +62,15 @@ class Dynamics {
   virtual void Evaluate(absl::Span<const double> x, absl::Span<const double> u,
                         absl::Span<const double> v, absl::Span<double> dx) const = 0;
 
+  // f(x, u_a, v_b) for every pair of the given rows (control_rows[a * nu + j],
+  // disturbance_rows[b * nv + k]) into out[(a * nb + b) * n + i]: eq. (12)'s table, where a
+  // feedback decision spends its model time. The default calls Evaluate pair by pair; a model whose
+  // expensive part depends on x (or x and v) alone overrides it to compute that part once
+  // per x (per v), and must give Evaluate's values bit for bit (CheckEvaluateTable).
+  virtual void EvaluateTable(absl::Span<const double> x, absl::Span<const double> control_rows,
+                             absl::Span<const double> disturbance_rows,
+                             absl::Span<double> out) const;
+
   virtual Structure structure() const {
     return Structure::Dense(static_cast<int>(states().size()), static_cast<int>(controls().size()),
                             static_cast<int>(disturbances().size()));
@@ -145,6 +154,12 @@ absl::Status CheckStructure(const Dynamics& model, absl::Span<const double> x_lo
                             absl::Span<const double> x_upper, absl::Span<const double> u_lower,
                             absl::Span<const double> u_upper, absl::Span<const double> v_lower,
                             absl::Span<const double> v_upper, int samples = 200);
+
+// Verifies a model's EvaluateTable against Evaluate, bit for bit, at `samples` random states
+// inside the box with `pairs` random rows of controls and disturbances each. Returns the first
+// difference found.
+absl::Status CheckEvaluateTable(const Dynamics& model, const BoundsBox& box, int samples = 50,
+                                int pairs = 4);
 
 // Verifies a model's declared lags (Dynamics::LinearLag) at `samples` random inputs inside
 // the box: f_i = K(x) (u_j - x_i) to rounding, K > 0, and K unchanged when x_i, u or v

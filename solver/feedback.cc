@@ -62,23 +62,100 @@ class Decision {
     return absl::MakeConstSpan(disturbances_.data() + b * nv_, nv_);
   }
 
-  // Eq. (12)'s table V(x + tau f(x, u_a, v_b)). With a look-ahead its points are kept, being
-  // every look-ahead's first step (plain feedback, the server's hot path, keeps none).
-  std::vector<double> Table(bool keep_points) {
-    const size_t nu = num_controls_, nw = num_disturbances_, n = x_.size();
+  // Eq. (12)'s points x + tau f(x, u_a, v_b), [(a * nw + b) * n + i], the model's whole table
+  // in one call (Dynamics::EvaluateTable shares its work across the pairs). They are every
+  // look-ahead's first step too.
+  void Points() {
+    const size_t n = x_.size(), cells = num_controls_ * num_disturbances_;
+    first_.resize(cells * n);
+    model_.EvaluateTable(x_, controls_,
+                         absl::MakeConstSpan(disturbances_.data(), num_disturbances_ * nv_),
+                         absl::MakeSpan(first_));
+    for (size_t c = 0; c < cells; ++c) {
+      double* y = first_.data() + c * n;
+      for (size_t i = 0; i < n; ++i) y[i] = x_[i] + tau_ * y[i];
+    }
+  }
+  absl::Span<const double> point(size_t a, size_t b) const {
+    const size_t n = x_.size();
+    return absl::MakeConstSpan(first_.data() + (a * num_disturbances_ + b) * n, n);
+  }
+
+  // Eq. (12)'s table V(x + tau f(x, u_a, v_b)), every entry (the look-ahead rules rank them
+  // all). Needs Points().
+  std::vector<double> Table() {
+    const size_t nu = num_controls_, nw = num_disturbances_;
     std::vector<double> table(nu * nw);
-    if (keep_points) first_.resize(nu * nw * n);
     for (size_t a = 0; a < nu; ++a) {
       for (size_t b = 0; b < nw; ++b) {
         if (Tick()) return table;
-        model_.Evaluate(x_, control(a), disturbance(b), absl::MakeSpan(f_));
-        for (size_t i = 0; i < n; ++i) y_[i] = x_[i] + tau_ * f_[i];
-        table[a * nw + b] = kernel_.Value(y_);
-        if (keep_points) std::copy(y_.begin(), y_.end(), first_.begin() + (a * nw + b) * n);
+        table[a * nw + b] = kernel_.Value(point(a, b));
       }
     }
-    if (keep_points) table_ = table;
+    table_ = table;
     return table;
+  }
+
+  // Eq. (12)'s command (the first control whose max over the disturbances is within
+  // `tolerance` of the least) and eq. (13)'s disturbance (the first of the game's whose min
+  // over the controls is greatest), interpolating only the entries that can still decide
+  // them (branch and bound; needs Points()). Row 0, then column 0, then the rest row by row;
+  // an entry is skipped once its row's running max exceeds the least complete row max plus
+  // `tolerance` (the row cannot be chosen: its max only grows, the least only falls) and its
+  // column's running min is below the greatest complete column min (likewise). A row or
+  // column that is never cut is complete, and a cut one was worse than the final choice, so
+  // the command, the disturbance and both values are the full table's (FeedbackTest.
+  // BranchAndBoundIsTheFullTable). `rows` false: eq. (13) alone (the command is decided
+  // elsewhere).
+  struct Choice {
+    size_t control = 0, wind = 0;
+    double minmax = kInf, maxmin = -kInf;
+    int tied = 0;
+  };
+  Choice BranchAndBound(bool rows, double tolerance) {
+    const size_t na = num_controls_, nw = num_disturbances_, game = game_disturbances();
+    row_max_.assign(na, -kInf);
+    col_min_.assign(game, kInf);
+    row_cut_.assign(na, rows ? 0 : 1);
+    col_cut_.assign(game, 0);
+    double best = kInf, best_col = -kInf;
+    auto visit = [&](size_t a, size_t b) {
+      if (row_cut_[a] && (b >= game || col_cut_[b])) return;
+      if (Tick()) return;
+      const double value = kernel_.Value(point(a, b));
+      row_max_[a] = std::max(row_max_[a], value);
+      if (row_max_[a] > best + tolerance) row_cut_[a] = 1;
+      if (b < game) {
+        col_min_[b] = std::min(col_min_[b], value);
+        if (col_min_[b] < best_col) col_cut_[b] = 1;
+      }
+    };
+    for (size_t b = 0; b < nw; ++b) visit(0, b);
+    if (!row_cut_[0]) best = row_max_[0];
+    for (size_t a = 1; a < na; ++a) visit(a, 0);
+    if (game > 0) best_col = col_min_[0];  // column 0 is complete (it cannot be cut yet)
+    for (size_t a = 1; a < na; ++a) {
+      for (size_t b = 1; b < nw; ++b) visit(a, b);
+      if (!row_cut_[a]) best = std::min(best, row_max_[a]);
+    }
+    Choice c;
+    if (rows) {
+      c.control = na;
+      for (size_t a = 0; a < na; ++a) {
+        if (row_cut_[a] || row_max_[a] > best + tolerance) continue;
+        if (c.control == na) c.control = a;
+        ++c.tied;
+      }
+      c.minmax = row_max_[c.control];
+    }
+    c.wind = game;
+    for (size_t b = 0; b < game; ++b) {
+      if (!col_cut_[b]) c.maxmin = std::max(c.maxmin, col_min_[b]);
+    }
+    for (size_t b = 0; b < game && c.wind == game; ++b) {
+      if (!col_cut_[b] && col_min_[b] == c.maxmin) c.wind = b;
+    }
+    return c;
   }
 
   // The look-ahead of command u under every disturbance: the worst V along each, and V at
@@ -168,6 +245,8 @@ class Decision {
   std::vector<double> f_, y_;
   std::vector<double> first_;  // the table's points, [(a * nw + b) * n + i]
   std::vector<double> table_;
+  std::vector<double> row_max_, col_min_;  // BranchAndBound's running bounds
+  std::vector<char> row_cut_, col_cut_;
 };
 
 // Clamps each component of the nominal command into the candidates' range.
@@ -363,7 +442,7 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
                                                const CandidateSet* controls,
                                                const CandidateSet* disturbances,
                                                const FeedbackPolicy* policy,
-                                               const FeedbackStop& stop) {
+                                               const FeedbackStop& stop, FeedbackTable evaluation) {
   static const FeedbackPolicy kPlainPolicy;
   const FeedbackPolicy& p = policy ? *policy : kPlainPolicy;
   const CandidateSet& P = controls ? *controls : kernel.controls;
@@ -410,7 +489,18 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
   Decision d(kernel, model, x, tau, P, Q, p, stop);
   const auto stopped = [] { return absl::CancelledError("feedback: stopped by the caller"); };
   const size_t nu = d.controls(), nw = d.disturbances(), game = d.game_disturbances();
-  const std::vector<double> table = d.Table(p.rule != FeedbackRule::kPlain);
+  d.Points();
+  // Plain and certified need the table's min-max and max-min alone: branch and bound. The
+  // look-ahead rules rank every candidate: the whole table.
+  const bool bound = evaluation == FeedbackTable::kBranchAndBound &&
+                     (p.rule == FeedbackRule::kPlain || p.rule == FeedbackRule::kCertified);
+  Decision::Choice choice;
+  std::vector<double> table;
+  if (bound) {
+    choice = d.BranchAndBound(p.rule == FeedbackRule::kPlain, p.screen_tolerance);
+  } else {
+    table = d.Table();
+  }
   if (d.stopped()) return stopped();
   auto at = [&](size_t a, size_t b) { return table[a * nw + b]; };
 
@@ -440,6 +530,11 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
       chosen_ahead = std::move(ahead);
     }
     if (d.stopped()) return stopped();
+  }
+  if (chosen.empty() && bound) {
+    chosen.assign(d.control(choice.control).begin(), d.control(choice.control).end());
+    r.minmax = choice.minmax;
+    r.tied_controls = choice.tied;
   }
   if (chosen.empty()) {
     std::vector<double> minmax(nu);
@@ -533,6 +628,12 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
     r.minmax = minmax[pick];
   }
 
+  if (bound) {  // eq. (13) came with the bound
+    r.maxmin = choice.maxmin;
+    r.u = chosen;
+    r.v.assign(d.disturbance(choice.wind).begin(), d.disturbance(choice.wind).end());
+    return r;
+  }
   // Eq. (13) over the game's own disturbances: max over v of min over u.
   std::vector<double> maxmin(game);
   for (size_t b = 0; b < game; ++b) {

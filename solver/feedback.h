@@ -132,14 +132,20 @@ int64_t FeedbackWork(const CandidateSet& controls, const CandidateSet& disturban
 // nothing of where the answer goes.
 using FeedbackStop = std::function<bool()>;
 
+// How eq. (12)'s table is read for kPlain and kCertified, which need its min-max and max-min
+// alone. kBranchAndBound interpolates only the entries that can still decide them (on the
+// demo kernel about a third; FeedbackTest.BranchAndBoundIsTheFullTable shows the result
+// identical); kFullTable interpolates every entry, as the look-ahead rules always do: the
+// reference that the test and bench/verify_bench compare against.
+enum class FeedbackTable { kBranchAndBound, kFullTable };
+
 // Eqs. (12)/(13) at x with extrapolation step tau over the given candidate sets (the kernel's
 // own when null), decided by the policy (kPlain when null).
-absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynamics& model,
-                                               absl::Span<const double> x, double tau,
-                                               const CandidateSet* controls = nullptr,
-                                               const CandidateSet* disturbances = nullptr,
-                                               const FeedbackPolicy* policy = nullptr,
-                                               const FeedbackStop& stop = nullptr);
+absl::StatusOr<FeedbackResult> ComputeFeedback(
+    const Kernel& kernel, const Dynamics& model, absl::Span<const double> x, double tau,
+    const CandidateSet* controls = nullptr, const CandidateSet* disturbances = nullptr,
+    const FeedbackPolicy* policy = nullptr, const FeedbackStop& stop = nullptr,
+    FeedbackTable evaluation = FeedbackTable::kBranchAndBound);
 
 }  // namespace viab
 

@@ -45,6 +45,15 @@ aircraft::ReferenceGains ReducedAircraft::Gains(double h, double v_k) const {
 
 void ReducedAircraft::Evaluate(absl::Span<const double> x, absl::Span<const double> u,
                                absl::Span<const double> v, absl::Span<double> dx) const {
+  EvaluateTable(x, u, v, dx);  // one pair: the same code, so the same bits
+}
+
+// The atmosphere and the gains depend on x alone, the forces (the costly part: rotations,
+// air data, aerodynamic tables) on x and the wind; the commands enter only the lags and the
+// engine.
+void ReducedAircraft::EvaluateTable(absl::Span<const double> x, absl::Span<const double> controls,
+                                    absl::Span<const double> disturbances,
+                                    absl::Span<double> out) const {
   aircraft::ReducedState s;
   s.h = x[0];
   s.v_k = x[1];
@@ -54,20 +63,28 @@ void ReducedAircraft::Evaluate(absl::Span<const double> x, absl::Span<const doub
   s.beta_k = 0.0;
   s.mu_k = x[5] * kDeg;
   s.delta_t = x[6] / 100.0;
-  const aircraft::Vec3 wind(v[0], v[1], v[2]);
   const aircraft::Atmosphere atm = aircraft::Isa(s.h);  // once for the loads and the engine
-  const aircraft::ForcesK forces = aircraft::ForcesInK(aircraft_, atm, s, wind);
-  const aircraft::PathRates path = aircraft::PathDynamics(aircraft_.mass.mass, s, forces.total);
   const aircraft::ReferenceGains gains = Gains(s.h, s.v_k);
-  const aircraft::EngineRate engine = aircraft::EngineDynamics(
-      aircraft_.engine, atm, s.delta_t, u[3] / 100.0, s.h, s.v_k, forces.air.airspeed);
-  dx[0] = path.h_dot;
-  dx[1] = path.v_k_dot;
-  dx[2] = path.gamma_k_dot / kDeg;
-  dx[3] = path.chi_k_dot / kDeg;
-  dx[4] = gains.k_alpha * (u[0] - x[4]);  // eq. (32), in deg/s
-  dx[5] = gains.k_mu * (u[2] - x[5]);
-  dx[6] = 100.0 * engine.total();  // eq. (31), %/s
+  const size_t na = controls.size() / 4, nb = disturbances.size() / 3;
+  for (size_t b = 0; b < nb; ++b) {
+    const absl::Span<const double> v = disturbances.subspan(b * 3, 3);
+    const aircraft::Vec3 wind(v[0], v[1], v[2]);
+    const aircraft::ForcesK forces = aircraft::ForcesInK(aircraft_, atm, s, wind);
+    const aircraft::PathRates path = aircraft::PathDynamics(aircraft_.mass.mass, s, forces.total);
+    for (size_t a = 0; a < na; ++a) {
+      const absl::Span<const double> u = controls.subspan(a * 4, 4);
+      const aircraft::EngineRate engine = aircraft::EngineDynamics(
+          aircraft_.engine, atm, s.delta_t, u[3] / 100.0, s.h, s.v_k, forces.air.airspeed);
+      const absl::Span<double> dx = out.subspan((a * nb + b) * 7, 7);
+      dx[0] = path.h_dot;
+      dx[1] = path.v_k_dot;
+      dx[2] = path.gamma_k_dot / kDeg;
+      dx[3] = path.chi_k_dot / kDeg;
+      dx[4] = gains.k_alpha * (u[0] - x[4]);  // eq. (32), in deg/s
+      dx[5] = gains.k_mu * (u[2] - x[5]);
+      dx[6] = 100.0 * engine.total();  // eq. (31), %/s
+    }
+  }
 }
 
 int ReducedAircraft::LinearLag(int state, absl::Span<const double> x, double* rate) const {

@@ -29,6 +29,9 @@ class ReducedAircraft : public Dynamics {
   const std::vector<Variable>& disturbances() const override { return disturbances_; }
   void Evaluate(absl::Span<const double> x, absl::Span<const double> u, absl::Span<const double> v,
                 absl::Span<double> dx) const override;
+  // The forces once per wind, the atmosphere and the gains once per state.
+  void EvaluateTable(absl::Span<const double> x, absl::Span<const double> controls,
+                     absl::Span<const double> disturbances, absl::Span<double> out) const override;
   Structure structure() const override;
   // Whether rate i depends on state j at all (Structure says so only per state, for all the
   // rates together): what a sub-game (sub_games.h) needs to know which coupling inputs each

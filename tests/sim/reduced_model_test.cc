@@ -2,6 +2,8 @@
 #include "sim/reduced/reduced_model.h"
 
 #include <cmath>
+#include <random>
+#include <set>
 
 #include "gtest/gtest.h"
 #include "sim/aircraft/trim.h"
@@ -326,6 +328,54 @@ TEST(ReducedModelTest, LagsAreExactlyLinear) {
   EXPECT_GT(k, 0.5);
   EXPECT_EQ(p->model->LinearLag(5, x, &k), 2);   // mu_K, mu_K,c
   EXPECT_EQ(p->model->LinearLag(6, x, &k), -1);  // delta_T sees the airspeed too
+}
+
+// The model's whole table at once (the forces once per wind) gives Evaluate's values bit for
+// bit, at random states of Table 1's box with random commands and winds.
+TEST(ReducedModelTest, EvaluateTableIsEvaluateBitForBit) {
+  absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<Problem> p = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(p.ok()) << p.status();
+  const BoundsBox box = BoxOf(p->grid, p->controls, p->disturbances);
+  const absl::Status s = CheckEvaluateTable(*p->model, box, 200, 5);
+  EXPECT_TRUE(s.ok()) << s;
+}
+
+// Plain eq. (12)/(13) by branch and bound decides what the full table decides, value for
+// value, at random states in and around Table 1's box on a solved aircraft kernel (its V
+// varies, so the bound cuts and the commands differ from state to state).
+TEST(ReducedModelTest, BranchAndBoundDecidesAsTheFullTable) {
+  absl::StatusOr<v1::ProblemSpec> spec = CoarsePaperSpec();
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  const Kernel k = MustSolve(*spec);
+  std::unique_ptr<Dynamics> model = Model();
+  std::mt19937_64 rng(11);
+  std::set<std::vector<double>> commands, winds;
+  for (int i = 0; i < 400; ++i) {
+    std::vector<double> x(7);
+    for (int j = 0; j < 7; ++j) {
+      const GridAxis& a = k.grid.axis(j);
+      const double margin = 0.1 * (a.upper - a.lower);
+      x[j] = std::uniform_real_distribution<double>(a.lower - margin, a.upper + margin)(rng);
+    }
+    const double tau = i % 2 ? 0.2 : 0.5;
+    absl::StatusOr<FeedbackResult> bound =
+        ComputeFeedback(k, *model, x, tau, nullptr, nullptr, nullptr, nullptr);
+    absl::StatusOr<FeedbackResult> full = ComputeFeedback(
+        k, *model, x, tau, nullptr, nullptr, nullptr, nullptr, FeedbackTable::kFullTable);
+    ASSERT_TRUE(bound.ok() && full.ok()) << bound.status() << full.status();
+    EXPECT_EQ(bound->u, full->u) << "state " << i;
+    EXPECT_EQ(bound->v, full->v) << "state " << i;
+    EXPECT_EQ(bound->minmax, full->minmax);
+    EXPECT_EQ(bound->maxmin, full->maxmin);
+    EXPECT_EQ(bound->tied_controls, full->tied_controls);
+    EXPECT_EQ(bound->value, full->value);
+    commands.insert(full->u);
+    winds.insert(full->v);
+  }
+  EXPECT_GT(commands.size(), 2u);  // the states ask for different commands ...
+  EXPECT_GT(winds.size(), 2u);     // ... and different winds
 }
 
 TEST(ReducedModelTest, EstimatedBoundsCoverADenserSample) {

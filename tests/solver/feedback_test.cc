@@ -155,6 +155,39 @@ TEST(FeedbackPolicyTest, LookaheadEqualsTheExhaustiveRule) {
   EXPECT_GT(differs_from_plain, 0);
 }
 
+// Plain eq. (12)/(13) and the certified rule read the table by branch and bound: the same
+// command, disturbance, min-max, max-min and ties as the full table, at 400 states on and off
+// the double integrator's kernel, with and without a screen tolerance and an extra
+// disturbance (which joins the rows only).
+TEST(FeedbackPolicyTest, BranchAndBoundIsTheFullTable) {
+  const Fixture& f = DoubleIntegrator();
+  const Candidates game = FiveControlsAgainst({-0.5, -0.2, 0.0, 0.3, 0.5});
+  RandomStates states(5, 1.2);
+  int cut_differs = 0;
+  for (int variant = 0; variant < 4; ++variant) {
+    FeedbackPolicy p;
+    if (variant & 1) p.screen_tolerance = 0.01;
+    if (variant & 2) p.extra_disturbance = {0.1};
+    for (int i = 0; i < 100; ++i) {
+      const std::vector<double> x = states.Next();
+      absl::StatusOr<FeedbackResult> bound = ComputeFeedback(
+          f.kernel, *f.problem.model, x, 0.05, &game.controls, &game.disturbances, &p);
+      absl::StatusOr<FeedbackResult> full =
+          ComputeFeedback(f.kernel, *f.problem.model, x, 0.05, &game.controls, &game.disturbances,
+                          &p, nullptr, FeedbackTable::kFullTable);
+      ASSERT_TRUE(bound.ok() && full.ok()) << bound.status() << full.status();
+      EXPECT_EQ(bound->u, full->u) << x[0] << " " << x[1];
+      EXPECT_EQ(bound->v, full->v) << x[0] << " " << x[1];
+      EXPECT_EQ(bound->minmax, full->minmax);
+      EXPECT_EQ(bound->maxmin, full->maxmin);
+      EXPECT_EQ(bound->tied_controls, full->tied_controls);
+      cut_differs += full->u[0] != game.us[0] || full->v[0] != game.vs[0];
+    }
+  }
+  // The first candidates do not win everywhere: the bound had something to cut.
+  EXPECT_GT(cut_differs, 100);
+}
+
 // Ranked under the disturbance met now (lookahead_extra_only): the exhaustive rule with the
 // extra disturbance as the look-ahead's only one, while the screen still takes every candidate
 // and the extra one, and eq. (13) still answers one of the game's own disturbances.
