@@ -145,10 +145,12 @@ void PrintInfo(const v1::KernelInfo& k) {
               100 * s.kernel_fraction(), k.value_min(), k.value_max(), s.wall_seconds());
   if (k.has_verification()) {
     const v1::Verification& v = k.verification();
+    // The starts actually flown per class (a class with no node has none), as viabsolve info.
+    const bool cases = v.cases_size() > 0;
     std::printf("verify     %llu viable + %llu non-viable starts, %g s, tau %.4g s, seed %llu\n",
-                static_cast<unsigned long long>(v.samples()),
-                static_cast<unsigned long long>(v.samples()), v.horizon_s(), v.tau_s(),
-                static_cast<unsigned long long>(v.seed()));
+                static_cast<unsigned long long>(cases ? v.cases(0).viable_starts() : 0),
+                static_cast<unsigned long long>(cases ? v.cases(0).nonviable_starts() : 0),
+                v.horizon_s(), v.tau_s(), static_cast<unsigned long long>(v.seed()));
     for (const v1::VerifyCase& c : v.cases()) {
       std::printf("  %-10s %-11s leak %llu of %llu (upper95 %.3f%%), driven out %llu of %llu\n",
                   c.policy().c_str(), c.wind().c_str(), static_cast<unsigned long long>(c.leaks()),

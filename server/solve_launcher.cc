@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -25,6 +26,7 @@
 #include "base/status_macros.h"
 #include "server/log.h"
 #include "solver/kernel_io.h"
+#include "solver/verify.h"
 
 extern char** environ;
 
@@ -286,6 +288,26 @@ absl::StatusOr<LaunchOutcome> InProcessLauncher::Run(LaunchRequest& req) {
                    Solve(*req.problem, control, req.resume ? &*req.resume : nullptr));
   LaunchOutcome out;
   if (kernel.complete) {
+    // The spec's verify section, so that the published kernel carries its figures. A cancel
+    // keeps nothing, as during the solve; a shutdown or a failed check publishes the kernel
+    // without them (`viabsolve verify` adds them later).
+    if (std::optional<VerifyOptions> vo = SpecVerifyOptions(*req.problem)) {
+      vo->cancelled = [&req] {
+        return (req.cancel != nullptr && req.cancel->load()) ||
+               (req.stop != nullptr && req.stop->load());
+      };
+      absl::StatusOr<Verification> v = VerifyKernel(kernel, *req.problem->model, *vo);
+      if (v.ok()) {
+        kernel.stats.verification = *std::move(v);
+      } else if (req.cancel != nullptr && req.cancel->load()) {
+        return out;
+      } else {
+        LogWarn("job_verify_failed",
+                absl::StrCat("job ", req.job_id, ": the spec's verify section: ",
+                             v.status().message(), "; the kernel is published without it"),
+                {{"job", req.job_id}, {"reason", v.status().message()}});
+      }
+    }
     out.complete = true;
     out.kernel = std::make_unique<Kernel>(std::move(kernel));
     return out;

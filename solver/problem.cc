@@ -455,6 +455,17 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
     return InvalidArgumentError(
         StrCat("name: ", spec.name().size(), " bytes, over the limit of ", kMaxSpecNameBytes));
   }
+  if (spec.has_verify()) {
+    const viab::v1::VerifySpec& v = spec.verify();
+    if (v.samples() < 1 || v.samples() > 10'000'000) {
+      return InvalidArgumentError(
+          StrCat("verify.samples: must be in [1, 10000000] starts per class, got ", v.samples()));
+    }
+    if (!std::isfinite(v.horizon_s()) || v.horizon_s() < 0) {
+      return InvalidArgumentError(
+          StrCat("verify.horizon_s: must be finite and >= 0 s (0: 100 s), got ", v.horizon_s()));
+    }
+  }
   p.spec = spec;
   p.name = spec.name();
   if (spec.model().empty()) return InvalidArgumentError("model: missing (the model's name)");

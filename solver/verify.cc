@@ -63,6 +63,17 @@ double ClopperPearsonUpper(int64_t k, int64_t n, double level) {
   return hi;
 }
 
+std::optional<VerifyOptions> SpecVerifyOptions(const Problem& problem) {
+  if (!problem.spec.has_verify()) return std::nullopt;
+  const v1::VerifySpec& spec = problem.spec.verify();
+  VerifyOptions o;
+  o.samples = static_cast<int64_t>(spec.samples());
+  if (spec.horizon_s() > 0) o.horizon = spec.horizon_s();
+  if (spec.seed() != 0) o.seed = spec.seed();
+  o.threads = problem.settings.threads;
+  return o;
+}
+
 absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& model,
                                           const VerifyOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -151,6 +162,7 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
     ro.wind.mean_hold = o.mean_hold;
     ro.wind.seed = o.seed * 1000003u + static_cast<uint64_t>(job);
     ro.record = false;
+    ro.cancelled = o.cancelled;
     absl::StatusOr<Rollout> r = Fly(kernel, model, x, ro);
     if (!r.ok()) {
 #pragma omp critical

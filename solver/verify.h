@@ -8,10 +8,12 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 
 #include "absl/status/statusor.h"
 #include "solver/dynamics.h"
 #include "solver/kernel.h"
+#include "solver/problem.h"
 
 namespace viab {
 
@@ -28,7 +30,14 @@ struct VerifyOptions {
   double mean_hold = 1.0;  // s, the random winds' Exp holds
   int threads = 0;         // 0: all cores
   std::function<void(int64_t done, int64_t total)> progress;  // optional, from one thread
+  // Optional, polled from every thread at each flight's decisions: true ends the run with
+  // CANCELLED (a viabd job cancelled while it verifies).
+  std::function<bool()> cancelled;
 };
+
+// The spec's `verify` section (ProblemSpec.verify) as options, flown with the solve's
+// threads; nullopt when the spec has none. BuildProblem has checked its values.
+std::optional<VerifyOptions> SpecVerifyOptions(const Problem& problem);
 
 // The one-sided upper confidence bound (level 0.95: the rule of three at k = 0) of a binomial
 // proportion with k events in n trials (Clopper-Pearson).

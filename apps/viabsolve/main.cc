@@ -15,8 +15,10 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 
 #include "CLI/CLI.hpp"
@@ -59,6 +61,19 @@ absl::Status AtError(const absl::Status& s) {
 }
 
 std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h5"; }
+
+// Verify's progress on one line of `out`, redrawn at each whole percent.
+std::function<void(int64_t, int64_t)> VerifyProgress(std::FILE* out) {
+  auto shown = std::make_shared<int64_t>(-1);
+  return [out, shown](int64_t done, int64_t total) {
+    const int64_t percent = 100 * done / total;
+    if (percent == *shown) return;
+    *shown = percent;
+    std::fprintf(out, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
+                 static_cast<long long>(done), static_cast<long long>(total),
+                 static_cast<long long>(percent));
+  };
+}
 
 // The closed-loop figures of `viabsolve verify`, when the file has them.
 void PrintVerification(const Kernel& k, std::FILE* out) {
@@ -278,12 +293,33 @@ int RunSolve(const std::string& spec_path, const std::string& out, const SolveFl
                  flags.checkpoint.c_str());
     return 130;
   }
+  // The spec's verify section: the finished kernel flown before it is written, so that the
+  // file carries its figures. A failed or interrupted check still writes the kernel.
+  absl::Status verified = absl::OkStatus();
+  if (std::optional<VerifyOptions> vo = SpecVerifyOptions(*problem)) {
+    if (!quiet) vo->progress = VerifyProgress(stderr);
+    vo->cancelled = [] { return g_stop.load(); };
+    absl::StatusOr<Verification> v = VerifyKernel(*kernel, *problem->model, *vo);
+    if (!quiet && vo->progress) std::fprintf(stderr, "\n");
+    if (v.ok()) {
+      kernel->stats.verification = *std::move(v);
+    } else {
+      verified = v.status();
+    }
+  }
   absl::Status s = WriteKernel(*kernel, out);
   if (!s.ok()) return Fail(s);
   std::error_code ec;
   std::filesystem::remove(cp, ec);
   PrintSummary(*kernel, stdout);
   std::printf("written    %s\n", out.c_str());
+  if (!verified.ok()) {
+    std::fprintf(stderr,
+                 "viabsolve: the spec's verify section did not complete (%s); the kernel is "
+                 "written without it: viabsolve verify %s\n",
+                 std::string(verified.message()).c_str(), out.c_str());
+    return absl::IsCancelled(verified) ? 130 : 1;
+  }
   return 0;
 }
 
@@ -329,19 +365,9 @@ int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegi
   o.max_step = flags.max_step;
   o.max_vertices = flags.max_vertices;
   o.threads = flags.threads;
-  int64_t shown_percent = -1;
-  if (!flags.quiet) {
-    o.progress = [&](int64_t done, int64_t total) {
-      const int64_t percent = 100 * done / total;
-      if (percent == shown_percent) return;
-      shown_percent = percent;
-      std::fprintf(stderr, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
-                   static_cast<long long>(done), static_cast<long long>(total),
-                   static_cast<long long>(percent));
-    };
-  }
+  if (!flags.quiet) o.progress = VerifyProgress(stderr);
   absl::StatusOr<Verification> v = VerifyKernel(*k, **model, o);
-  if (shown_percent >= 0) std::fprintf(stderr, "\n");
+  if (!flags.quiet) std::fprintf(stderr, "\n");
   if (!v.ok()) return Fail(v.status());
   k->stats.verification = *std::move(v);
   Kernel shown;

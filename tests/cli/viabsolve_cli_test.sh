@@ -110,4 +110,20 @@ sys.exit(0 if mismatch < 0.005 else 1)
 PY
 check "resumed kernel equals the uninterrupted one" test $? -eq 0
 
+# A spec's verify section: the solve flies the finished kernel and the file carries the figures
+# (info shows them); a bad section is refused by name before any solve.
+sed -e 's/"nodes": 101}/"nodes": 41}/' -e 's/"solver": {"tolerance": 1e-6}/"solver": {"tolerance": 1e-4},\n  "verify": {"samples": 40, "horizon_s": 5, "seed": 3}/' \
+  "$src/examples/double_integrator.json" >"$tmp/verify.json"
+"$bin" "$tmp/verify.json" -o "$tmp/verify.h5" -q >"$tmp/verify.out" 2>"$tmp/verify.err"
+check "solve with a verify section exits 0" test $? -eq 0
+"$bin" info "$tmp/verify.h5" >"$tmp/verify_info.out"
+check "the file carries the spec's verification" \
+  contains "$tmp/verify_info.out" "verify     40 viable + 40 non-viable starts (with replacement), 5 s, .* seed 3"
+check "the verification has its cases" contains "$tmp/verify_info.out" "plain      adversary         40"
+sed 's/"samples": 40/"samples": 0/' "$tmp/verify.json" >"$tmp/verify_bad.json"
+"$bin" "$tmp/verify_bad.json" -o "$tmp/verify_bad.h5" 2>"$tmp/verify_bad.err"
+check "a bad verify section exits 2" test $? -eq 2
+check "a bad verify section is named" contains "$tmp/verify_bad.err" "verify.samples: must be in"
+check "nothing written for a bad verify section" test ! -e "$tmp/verify_bad.h5"
+
 checks_summary viabsolve_cli_test

@@ -21,6 +21,7 @@
 #include "solver/problem.h"
 #include "solver/rollout.h"
 #include "solver/solver.h"
+#include "solver/verify.h"
 #include "tests/server/server_process.h"
 #include "tests/solver/test_specs.h"
 #include "viab/v1/kernel_service.grpc.pb.h"
@@ -667,6 +668,51 @@ TEST_F(ServerApi, GetKernelShowsTheVerificationFigures) {
   EXPECT_EQ(info->verification().cases(0).tightness_driven_out(), 6u);
   EXPECT_FALSE(client_->GetKernel("di")->has_verification());
   std::filesystem::remove(*store_ + "/verified.h5");
+}
+
+// A spec's verify section: the solve job flies the finished kernel and the published file
+// carries the figures, the same as `viabsolve verify` computes from that file.
+TEST_F(ServerApi, ASolveWithAVerifySectionPublishesItsFigures) {
+  v1::ProblemSpec spec = DoubleIntegratorSpec();
+  for (v1::Axis& a : *spec.mutable_axes()) a.set_nodes(41);
+  spec.mutable_solver()->set_tolerance(1e-4);
+  spec.mutable_verify()->set_samples(30);
+  spec.mutable_verify()->set_horizon_s(5);
+  spec.mutable_verify()->set_seed(2);
+  absl::StatusOr<v1::Job> job = SolveAndWait(*client_, spec, "di_verified");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_EQ(job->state(), v1::SUCCEEDED) << job->error();
+  absl::StatusOr<v1::KernelInfo> info = client_->GetKernel("di_verified");
+  ASSERT_TRUE(info.ok()) << info.status();
+  ASSERT_TRUE(info->has_verification());
+  const v1::Verification& v = info->verification();
+  EXPECT_EQ(v.samples(), 30u);
+  EXPECT_EQ(v.horizon_s(), 5.0);
+  EXPECT_EQ(v.seed(), 2u);
+  ASSERT_EQ(v.cases_size(), 4);  // adversary, random, the 2 held vertices
+
+  absl::StatusOr<Kernel> k = ReadKernel(*store_ + "/di_verified.h5");
+  ASSERT_TRUE(k.ok()) << k.status();
+  ASSERT_TRUE(k->stats.verification.present);
+  VerifyOptions o;
+  o.samples = 30;
+  o.horizon = 5;
+  o.seed = 2;
+  o.threads = 1;
+  const Problem p = testing::MustBuild(SpecToJson(spec));
+  absl::StatusOr<Verification> local = VerifyKernel(*k, *p.model, o);
+  ASSERT_TRUE(local.ok()) << local.status();
+  ASSERT_EQ(local->cases.size(), 4u);
+  int64_t driven_out = 0;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(v.cases(i).wind(), local->cases[i].wind);
+    EXPECT_EQ(v.cases(i).viable_starts(), static_cast<uint64_t>(local->cases[i].viable_starts));
+    EXPECT_EQ(v.cases(i).leaks(), static_cast<uint64_t>(local->cases[i].leaks));
+    EXPECT_EQ(v.cases(i).tightness_driven_out(), static_cast<uint64_t>(local->cases[i].driven_out));
+    driven_out += local->cases[i].driven_out;
+  }
+  EXPECT_GT(driven_out, 0);  // the figures say something
+  std::filesystem::remove(*store_ + "/di_verified.h5");
 }
 
 TEST_F(ServerApi, MutatingCallsNeedTheToken) {

@@ -42,6 +42,16 @@ grep -q "SUCCEEDED" "$work/out" || fail "OUTER solve: $(cat "$work/out")"
 ctl info outer | grep -q "algorithm  outer, soundness outer, bounds declared" || fail "info: OUTER"
 ctl info outer | grep -q "stopped: fixed_point" || fail "info: OUTER's fixed point"
 ctl --json info outer | grep -q '"soundness":"outer"' || fail "info --json: soundness"
+# A spec's verify section, solved through viabd: info shows the figures, the starts each class
+# really had (|v| beyond |u|: the kernel is empty, so no viable start at all).
+/usr/bin/python3 -c "import json; d=json.load(open('$src/examples/double_integrator.json')); \
+d['controls'][0].update(lower=-0.1, upper=0.1); d['solver']={'tolerance': 1e-3}; \
+d['verify']={'samples': 20, 'horizon_s': 2}; json.dump(d, open('$work/verify.json', 'w'))"
+ctl --token tok solve "$work/verify.json" --name verified --wait >"$work/out" 2>/dev/null
+grep -q "SUCCEEDED" "$work/out" || fail "verify solve: $(cat "$work/out")"
+ctl info verified >"$work/info"
+grep -q "verify     0 viable + 20 non-viable starts, 2 s" "$work/info" || fail "info: verify: $(cat "$work/info")"
+grep -q "plain      adversary   leak 0 of 0" "$work/info" || fail "info: verify cases: $(cat "$work/info")"
 ctl value di --at x=0 --at y=0 | grep -q "inside the kernel" || fail value
 ctl --json value di --at x=0.99 --at y=0.99 | grep -q '"inside": false' || fail "value --json"
 ctl feedback di --at x=0.5 --at y=0.2 --tau 0.05 | grep -q "u\* u *= -1" || fail feedback
@@ -108,6 +118,7 @@ expect_audit() {  # PATTERN...: one audit line must hold them all
 expect_audit "level=warn" "method=viab.v1.SolveService/SubmitSolve" "peer=ipv4:127.0.0.1:" "token=missing" "kernel=di" "code=UNAUTHENTICATED"
 expect_audit "level=info" "method=viab.v1.SolveService/SubmitSolve" "token=valid" "kernel=di" "job=1" "code=OK"
 expect_audit "method=viab.v1.SolveService/SubmitSolve" "kernel=outer" "job=2" "code=OK"
+expect_audit "method=viab.v1.SolveService/SubmitSolve" "kernel=verified" "job=3" "code=OK"
 expect_audit "method=viab.v1.SolveService/CancelJob" "token=valid" "job=1" "code=FAILED_PRECONDITION"
 expect_audit "method=viab.v1.KernelService/DeleteKernel" "token=missing" "kernel=di" "code=UNAUTHENTICATED"
 expect_audit "method=viab.v1.KernelService/DeleteKernel" "token=invalid" "kernel=di" "code=UNAUTHENTICATED"
@@ -115,7 +126,7 @@ expect_audit "level=info" "method=viab.v1.KernelService/DeleteKernel" "token=val
 grep -q '^time=[0-9T:.-]*Z level=[a-z]* event=audit ' "$work/viabd.log" || fail "audit lines carry their time"
 # Queries are not audited (they need no token).
 grep 'event=audit ' "$work/viabd.log" | grep -q 'KernelService/Value' && fail "a query was audited"
-[ "$(grep -c 'event=audit ' "$work/viabd.log")" = 7 ] || fail "expected 7 audit lines: $(grep 'event=audit ' "$work/viabd.log")"
+[ "$(grep -c 'event=audit ' "$work/viabd.log")" = 8 ] || fail "expected 8 audit lines: $(grep 'event=audit ' "$work/viabd.log")"
 
 # delete-job: a finished job's row goes (token), its kernel stays; then it is unknown.
 expect_error UNAUTHENTICATED delete-job 1
