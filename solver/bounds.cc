@@ -100,13 +100,14 @@ DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int sam
   return b;
 }
 
-ResolvedBounds ResolveBounds(const Dynamics& model, const BoundsBox& box) {
+ResolvedBounds ResolveBounds(const Dynamics& model, const BoundsBox& box, int samples,
+                             uint64_t seed) {
   ResolvedBounds r;
   if (model.DeclaredBounds(box, &r.bounds)) {
     r.source = "declared";
     return r;
   }
-  r.bounds = SampleBounds(model, box);
+  r.bounds = SampleBounds(model, box, samples, seed);
   auto scale = [](std::vector<double>& row) {
     for (double& x : row) x *= kBoundsSafetyFactor;
   };

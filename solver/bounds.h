@@ -36,8 +36,9 @@ struct ResolvedBounds {
   std::string source;  // "declared" | "estimated"
 };
 
-// The model's declared bounds, else SampleBounds times kBoundsSafetyFactor.
-ResolvedBounds ResolveBounds(const Dynamics& model, const BoundsBox& box);
+// The model's declared bounds, else SampleBounds (samples, seed) times kBoundsSafetyFactor.
+ResolvedBounds ResolveBounds(const Dynamics& model, const BoundsBox& box, int samples = 2000,
+                             uint64_t seed = kBoundsSeed);
 
 // Checks a model's declared bounds against sampling: every declared entry must be at least
 // the sampled one (a model's test calls this).

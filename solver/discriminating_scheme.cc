@@ -22,6 +22,10 @@ constexpr int64_t kGhost = -(int64_t{1} << 40);
 // Tabulated displacements are int8 cells; the preset delta keeps them well inside.
 constexpr int kMaxCells = 100;
 constexpr double kMaxDisplacementCells = kMaxCells;
+// Local windows: at most this many blocks of the grid get bounds of their own, each from
+// this many samples (declared bounds need none).
+constexpr int64_t kMaxLocalBlocks = 4096;
+constexpr int kLocalBoundsSamples = 256;
 
 // Between the fixed candidates (a hold candidate only adds one more inside the range).
 double LargestGap(std::vector<double> values) {
@@ -123,6 +127,7 @@ class DiscriminatingScheme : public Scheme {
         grid_(p.grid),
         geo_(std::move(geo)),
         outer_(p.settings.algorithm == AlgorithmKind::kOuter),
+        local_(p.settings.local_bounds && !outer_),
         threads_(threads) {}
 
   absl::Status Init(const std::vector<float>* initial);
@@ -133,6 +138,7 @@ class DiscriminatingScheme : public Scheme {
   uint64_t horizon_steps() const override { return 0; }
   int threads() const override { return threads_; }
   std::string Describe() const override;
+  std::string LocalDescription() const;
   void ReadLayer(int k, float* out) const override {
     std::memcpy(out, v_.data() + k * grid_.stride(0), grid_.stride(0) * sizeof(float));
   }
@@ -159,19 +165,30 @@ class DiscriminatingScheme : public Scheme {
     void Merge(const RowFigures& o);
     std::vector<double> spread;
     std::vector<int> up, down;
+    std::vector<int> need;  // local windows: the largest column's own window per axis
     int reach0 = 0;
   };
   // The table's row of node index k (only the axes f depends on count), f evaluated with
-  // `model` (p_.model's dynamics, hold candidates resolved); columns_ cells into out.
+  // `model` (p_.model's dynamics, hold candidates resolved); columns_ cells into out, and
+  // with local windows each column's own window (nodes) into need.
   void TabulateRow(const Dynamics& model, const std::vector<int>& k, RowScratch& s, int8_t* out,
-                   RowFigures& figures) const;
+                   int8_t* need, RowFigures& figures) const;
+  // Local windows: the block of node index k, and each block's one-step error per axis.
+  int64_t BlockOf(const std::vector<int>& k) const;
+  void ComputeBlockErrors();
+  // Local windows: the classes (from the largest needs), then each (row, control)'s class
+  // and the emptiness figures measured against the classes' windows.
+  void ChooseClasses();
+  void AssignClasses();
+  // The smallest class whose windows hold a control's needs (need: one row's, per column).
+  int ClassOf(const int8_t* need, int64_t a) const;
   // keep_table false: only the figures (the certified strategy's windows), no table.
   void Tabulate(bool keep_table = true);
   void ComputeWindows();
   void InitialValues();
   // The window filter along every axis: min (outer) or max (inner) over +-window_[a] nodes.
   void Filter();
-  void FilterAxis(int a);
+  void FilterAxis(float* w, int a, int r);
   // Where a displacement of d cells from index k along axis i lands (a flat-index
   // contribution), or kGhost.
   int64_t Land(int i, int k, int d) const;
@@ -182,6 +199,7 @@ class DiscriminatingScheme : public Scheme {
   const Grid& grid_;
   KernelGeometry geo_;
   const bool outer_;
+  const bool local_;  // INNER with node-local windows (SolverSettings::local_bounds)
   const int threads_;
   Soundness soundness_ = Soundness::kNone;
 
@@ -215,12 +233,27 @@ class DiscriminatingScheme : public Scheme {
   std::vector<std::vector<int>> iu_, iv_;  // ComponentIndices of the candidate sets
   std::vector<double> scale_;              // delta / h_i
   std::vector<int> lag_axes_;              // axes that are a control's linear lag
+  // Local windows. Blocks of the whole grid along the axes f depends on (1 along the others)
+  // and their strides; per block and axis the one-step error e_i / h_i over the block's
+  // reach, cells.
+  std::vector<int> blocks_;
+  std::vector<int64_t> block_stride_;
+  std::vector<double> block_error_;
+  std::vector<int8_t> need_;                    // rows_ x columns_ until classes are assigned
+  std::vector<std::vector<int>> class_window_;  // per class, per axis, nodes (last: window_)
+  std::vector<int> levels_, level_stride_;      // per axis: window levels, class stride
+  std::vector<int> clear_up_, clear_down_;      // emptiness figures against the classes
+  std::vector<const float*> class_values_;      // per class: the filtered V it reads
+  std::vector<uint8_t> row_class_;              // rows_ x pairs_u_
+  std::vector<std::vector<float>> class_w_;     // classes but the last: their filtered V
+  std::vector<int64_t> class_pairs_;            // (row, control) pairs per class
 
  public:
   // The certified strategy's side (CertifiedStrategy): the windows without the table, and
   // one node's choice.
   void InitWindowsOnly() {
     PlanColumns();
+    if (local_) ComputeBlockErrors();
     Tabulate(/*keep_table=*/false);
     ComputeWindows();
   }
@@ -359,19 +392,21 @@ DiscriminatingScheme::RowScratch::RowScratch(const DiscriminatingScheme& s)
       full(s.full_columns_) {}
 
 DiscriminatingScheme::RowFigures::RowFigures(int n)
-    : spread(n, 0.0), up(n, -kMaxCells), down(n, -kMaxCells) {}
+    : spread(n, 0.0), up(n, -kMaxCells), down(n, -kMaxCells), need(n, 0) {}
 
 void DiscriminatingScheme::RowFigures::Merge(const RowFigures& o) {
   for (size_t i = 0; i < spread.size(); ++i) {
     spread[i] = std::max(spread[i], o.spread[i]);
     up[i] = std::max(up[i], o.up[i]);
     down[i] = std::max(down[i], o.down[i]);
+    need[i] = std::max(need[i], o.need[i]);
   }
   reach0 = std::max(reach0, o.reach0);
 }
 
 void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<int>& k,
-                                       RowScratch& s, int8_t* out, RowFigures& figures) const {
+                                       RowScratch& s, int8_t* out, int8_t* need,
+                                       RowFigures& figures) const {
   const int n = grid_.dims();
   for (int j = 0; j < n; ++j) s.x[j] = grid_.coordinate(j, k[j]);
   for (auto [a, b] : cover_) {
@@ -397,6 +432,7 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
     return static_cast<int8_t>(
         std::clamp<double>(std::nearbyint(d), -kMaxDisplacementCells, kMaxDisplacementCells));
   };
+  const double* error = local_ ? &block_error_[BlockOf(k) * n] : nullptr;
   for (int i = 0; i < n; ++i) {
     const AxisTerm& t = terms_[i];
     if (outer_) {
@@ -418,9 +454,18 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
       out[t.first_column + cu] = centre;
       // The reached interval is [lo, hi] around the node; measured from the rounded
       // centre its half-width is at most max(hi - c, c - lo).
-      figures.spread[i] = std::max(figures.spread[i], std::max(hi - centre, centre - lo));
+      const double spread = std::max(hi - centre, centre - lo);
+      figures.spread[i] = std::max(figures.spread[i], spread);
       figures.up[i] = std::max(figures.up[i], static_cast<int>(centre));
       figures.down[i] = std::max(figures.down[i], -static_cast<int>(centre));
+      if (error != nullptr) {
+        // This column's own window: the cells its reached interval, grown by the block's
+        // one-step error, meets (ComputeWindows' rule with this node's figures).
+        const int own = static_cast<int>(std::clamp<double>(
+            std::floor(spread + error[i] + 0.5 + 1e-9), 0.0, kMaxDisplacementCells));
+        figures.need[i] = std::max(figures.need[i], own);
+        if (need != nullptr) need[t.first_column + cu] = static_cast<int8_t>(own);
+      }
     }
   }
 }
@@ -429,6 +474,7 @@ void DiscriminatingScheme::Tabulate(bool keep_table) {
   const int n = grid_.dims();
   PlanCover();
   table_.assign(keep_table ? rows_ * columns_ : 0, 0);
+  need_.assign(keep_table && local_ ? rows_ * columns_ : 0, 0);
   RowFigures total(n);
 #pragma omp parallel num_threads(threads_)
   {
@@ -436,6 +482,7 @@ void DiscriminatingScheme::Tabulate(bool keep_table) {
     RowScratch scratch(*this);
     std::vector<int> k(n, 0);
     std::vector<int8_t> scratch_row(keep_table ? 0 : columns_);
+    int8_t* const need = need_.empty() ? nullptr : need_.data();
 #pragma omp for schedule(dynamic, 64)
     for (int64_t row = 0; row < rows_; ++row) {
       int64_t rest = row;
@@ -445,7 +492,7 @@ void DiscriminatingScheme::Tabulate(bool keep_table) {
         rest /= grid_.nodes(j);
       }
       TabulateRow(*p_.model, k, scratch, keep_table ? &table_[row * columns_] : scratch_row.data(),
-                  local);
+                  need == nullptr ? nullptr : need + row * columns_, local);
     }
 #pragma omp critical
     total.Merge(local);
@@ -454,6 +501,184 @@ void DiscriminatingScheme::Tabulate(bool keep_table) {
   most_up_ = total.up;
   most_down_ = total.down;
   most_reach0_ = total.reach0;
+  if (local_) {
+    class_window_.assign(1, total.need);  // reduced across processes in ChooseClasses
+  }
+}
+
+int64_t DiscriminatingScheme::BlockOf(const std::vector<int>& k) const {
+  const Grid& whole = p_.subdomain.whole_grid != nullptr ? *p_.subdomain.whole_grid : grid_;
+  int64_t b = 0;
+  for (int i = 0; i < grid_.dims(); ++i) {
+    if (blocks_[i] == 1) continue;
+    const int m = whole.nodes(i);
+    int ki = k[i];
+    // A slab's layer is the whole grid's layer first_layer + k (solver/mpi): every process
+    // gives a node the same block.
+    if (i == 0 && p_.subdomain.whole_grid != nullptr) {
+      ki = std::clamp(ki + p_.subdomain.first_layer, 0, m - 1);
+    }
+    b += static_cast<int64_t>(ki) * blocks_[i] / m * block_stride_[i];
+  }
+  return b;
+}
+
+void DiscriminatingScheme::ComputeBlockErrors() {
+  const int n = grid_.dims();
+  const Grid& whole = p_.subdomain.whole_grid != nullptr ? *p_.subdomain.whole_grid : grid_;
+  const Structure st = p_.model->structure();
+  // Blocks along the axes f depends on, but not a periodic one (its reach would wrap).
+  std::vector<bool> cut(n, false);
+  int cuts = 0;
+  for (int i = 0; i < n; ++i) {
+    cut[i] = st.state[i] && whole.axis(i).boundary != Boundary::kPeriodic && whole.nodes(i) > 1;
+    cuts += cut[i];
+  }
+  const int per_axis =
+      cuts == 0
+          ? 1
+          : std::max(1, static_cast<int>(std::floor(
+                            std::pow(static_cast<double>(kMaxLocalBlocks), 1.0 / cuts) + 1e-9)));
+  blocks_.assign(n, 1);
+  block_stride_.assign(n, 0);
+  int64_t count = 1;
+  for (int i = n - 1; i >= 0; --i) {
+    if (cut[i]) blocks_[i] = std::min(whole.nodes(i), per_axis);
+    block_stride_[i] = count;
+    count *= blocks_[i];
+  }
+  block_error_.assign(count * n, 0.0);
+  const DynamicsBounds& global = geo_.bounds.bounds;
+  const BoundsBox full = BoxOf(whole, p_.controls, p_.disturbances);
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1)
+  for (int64_t b = 0; b < count; ++b) {
+    // The block's reach: its nodes' cells grown by the furthest one step moves (the global
+    // speed bound), inside the box as the global bounds are. From any point of such a cell
+    // the state stays in it for the whole step, so the block's bounds hold along the way.
+    BoundsBox box = full;
+    int64_t rest = b;
+    for (int i = n - 1; i >= 0; --i) {
+      const int bi = static_cast<int>(rest % blocks_[i]);
+      rest /= blocks_[i];
+      if (blocks_[i] == 1) continue;
+      const int m = whole.nodes(i);
+      const int k0 = (bi * m + blocks_[i] - 1) / blocks_[i];
+      const int k1 = ((bi + 1) * m + blocks_[i] - 1) / blocks_[i] - 1;
+      const double reach = whole.spacing(i) / 2 + global.speed[i] * geo_.delta;
+      box.x_lower[i] = std::max(full.x_lower[i], whole.coordinate(i, k0) - reach);
+      box.x_upper[i] = std::min(full.x_upper[i], whole.coordinate(i, k1) + reach);
+    }
+    KernelGeometry geo = geo_;
+    geo.bounds = ResolveBounds(*p_.model, box, kLocalBoundsSamples,
+                               kBoundsSeed + 1 + static_cast<uint64_t>(b));
+    std::vector<double> v_margin(n, 0.0);
+    if (!p_.model->affine_in_disturbances()) {
+      for (int i = 0; i < n; ++i) {
+        for (int k = 0; k < p_.disturbances.components(); ++k) {
+          v_margin[i] +=
+              geo.bounds.bounds.disturbance[i][k] * LargestGap(p_.disturbances.values(k)) / 2;
+        }
+      }
+    }
+    const std::vector<double> e = Margins(p_, geo, geo_.delta, /*outer=*/false, v_margin);
+    // Both are bounds on the same quantity: the smaller holds.
+    for (int i = 0; i < n; ++i) {
+      block_error_[b * n + i] = std::min(e[i], geo_.margin[i]) / grid_.spacing(i);
+    }
+  }
+}
+
+void DiscriminatingScheme::ChooseClasses() {
+  const int n = grid_.dims();
+  std::vector<int> top = class_window_.empty() ? std::vector<int>(n, 0) : class_window_[0];
+  for (int i = 0; i < n; ++i) top[i] = static_cast<int>(p_.subdomain.Max(top[i]));
+  window_ = top;
+  // Levels per axis, doubled where the widest window per level is, up to the class budget.
+  // Only the largest windows (reduced across processes) decide them, so that every process
+  // builds the same classes.
+  levels_.assign(n, 1);
+  int total = 1;
+  while (2 * total <= kLocalWindowClasses) {
+    int best = -1;
+    double widest = 0;
+    for (int i = 0; i < n; ++i) {
+      const double per_level = static_cast<double>(top[i]) / levels_[i];
+      if (top[i] >= 2 * levels_[i] && per_level > widest) {
+        widest = per_level;
+        best = i;
+      }
+    }
+    if (best < 0) break;
+    levels_[best] *= 2;
+    total *= 2;
+  }
+  level_stride_.assign(n, 0);
+  int stride = 1;
+  for (int i = n - 1; i >= 0; --i) {
+    level_stride_[i] = stride;
+    stride *= levels_[i];
+  }
+  class_window_.assign(total, std::vector<int>(n));
+  for (int c = 0; c < total; ++c) {
+    for (int i = 0; i < n; ++i) {
+      const int l = c / level_stride_[i] % levels_[i];
+      class_window_[c][i] = (top[i] * (l + 1) + levels_[i] - 1) / levels_[i];
+    }
+  }
+}
+
+int DiscriminatingScheme::ClassOf(const int8_t* need, int64_t a) const {
+  int c = 0;
+  for (int i = 0; i < grid_.dims(); ++i) {
+    const int want = need[pair_columns_[a * pairs_v_][i]];
+    int l = 0;
+    while (l + 1 < levels_[i] && (window_[i] * (l + 1) + levels_[i] - 1) / levels_[i] < want) ++l;
+    c += l * level_stride_[i];
+  }
+  return c;
+}
+
+void DiscriminatingScheme::AssignClasses() {
+  const int n = grid_.dims();
+  row_class_.assign(rows_ * pairs_u_, 0);
+  class_pairs_.assign(class_window_.size(), 0);
+  clear_up_.assign(n, -kMaxCells - 1);
+  clear_down_.assign(n, -kMaxCells - 1);
+#pragma omp parallel num_threads(threads_)
+  {
+    std::vector<int64_t> pairs(class_window_.size(), 0);
+    std::vector<int> up(n, -kMaxCells - 1), down(n, -kMaxCells - 1);
+#pragma omp for schedule(static)
+    for (int64_t row = 0; row < rows_; ++row) {
+      const int8_t* need = &need_[row * columns_];
+      const int8_t* centre = &table_[row * columns_];
+      for (int64_t a = 0; a < pairs_u_; ++a) {
+        const int c = ClassOf(need, a);
+        row_class_[row * pairs_u_ + a] = static_cast<uint8_t>(c);
+        ++pairs[c];
+        for (int i = 0; i < n; ++i) {
+          const int d = centre[pair_columns_[a][i]];
+          up[i] = std::max(up[i], d - class_window_[c][i]);
+          down[i] = std::max(down[i], -d - class_window_[c][i]);
+        }
+      }
+    }
+#pragma omp critical
+    {
+      for (size_t c = 0; c < pairs.size(); ++c) class_pairs_[c] += pairs[c];
+      for (int i = 0; i < n; ++i) {
+        clear_up_[i] = std::max(clear_up_[i], up[i]);
+        clear_down_[i] = std::max(clear_down_[i], down[i]);
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    clear_up_[i] = static_cast<int>(p_.subdomain.Max(clear_up_[i]));
+    clear_down_[i] = static_cast<int>(p_.subdomain.Max(clear_down_[i]));
+  }
+  need_.clear();
+  need_.shrink_to_fit();
+  class_w_.assign(class_window_.size() - 1, std::vector<float>(grid_.size(), 0.0f));
 }
 
 int64_t DiscriminatingScheme::Land(int i, int k, int d) const {
@@ -536,13 +761,18 @@ void DiscriminatingScheme::ComputeWindows() {
                      : static_cast<int>(std::floor(spread_cells_[i] +
                                                    geo_.margin[i] / grid_.spacing(i) + 0.5 + 1e-9));
   }
+  // Local windows: each column's own, at most the global one (its spread and error are at
+  // most the global ones), in classes up to the largest.
+  if (local_) ChooseClasses();
 }
 
 absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   const int n = grid_.dims();
   PlanColumns();
+  if (local_) ComputeBlockErrors();
   Tabulate();
   ComputeWindows();
+  if (local_) AssignClasses();
   if (!p_.subdomain.whole()) {
     // A landing and its window must stay inside the ghost layers (GhostLayers): otherwise a
     // slab's result would differ from one process'.
@@ -558,7 +788,7 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   // NOT_VIABLE axis, whose reached box (centre +- window) must stay at or above it, so some
   // node must be able to move up by its whole window in one step (and down, for the highest).
   const Grid& whole = p_.subdomain.whole_grid != nullptr ? *p_.subdomain.whole_grid : grid_;
-  for (int i = 0; !outer_ && i < n && empty_reason_.empty(); ++i) {
+  for (int i = 0; !outer_ && !local_ && i < n && empty_reason_.empty(); ++i) {
     if (whole.axis(i).boundary != Boundary::kNotViable) continue;
     const bool up = most_up_[i] < window_[i];
     if (up || most_down_[i] < window_[i]) {
@@ -566,6 +796,17 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
           absl::StrCat("empty: along ", grid_.axis(i).name, " no node moves ", up ? "up" : "down",
                        " by its window (", window_[i], " nodes) in one step (at most ",
                        up ? most_up_[i] : most_down_[i], "); refine that axis or change delta");
+    }
+  }
+  // With local windows the same, node by node: the lowest node's own reached box.
+  for (int i = 0; local_ && i < n && empty_reason_.empty(); ++i) {
+    if (whole.axis(i).boundary != Boundary::kNotViable) continue;
+    const bool up = clear_up_[i] < 0;
+    if (up || clear_down_[i] < 0) {
+      empty_reason_ = absl::StrCat(
+          "empty: along ", grid_.axis(i).name, " no node moves ", up ? "up" : "down",
+          " by its own window in one step (short by at least ",
+          -(up ? clear_up_[i] : clear_down_[i]), " nodes); refine that axis or change delta");
     }
   }
   // The soundness claims' assumptions (docs/solver.md): OUTER needs f affine in u (the
@@ -622,9 +863,8 @@ VIAB_CPU_CLONES void FilterBlock(float* base, int64_t stride, int64_t width, int
   }
 }
 
-void DiscriminatingScheme::FilterAxis(int a) {
+void DiscriminatingScheme::FilterAxis(float* w, int a, int r) {
   const int nodes = grid_.nodes(a);
-  const int r = window_[a];
   if (r == 0) return;
   const int64_t stride = grid_.stride(a);
   const int64_t outer_count = grid_.size() / (stride * nodes);
@@ -640,15 +880,24 @@ void DiscriminatingScheme::FilterAxis(int a) {
     for (int64_t job = 0; job < outer_count * blocks_per_outer; ++job) {
       const int64_t o = job / blocks_per_outer;
       const int64_t i0 = (job % blocks_per_outer) * block;
-      FilterBlock(w_.data() + o * stride * nodes + i0, stride, std::min(block, stride - i0), block,
-                  nodes, r, boundary, take_min, exit, line.data());
+      FilterBlock(w + o * stride * nodes + i0, stride, std::min(block, stride - i0), block, nodes,
+                  r, boundary, take_min, exit, line.data());
     }
   }
 }
 
 void DiscriminatingScheme::Filter() {
   std::memcpy(w_.data(), v_.data(), v_.size() * sizeof(float));
-  for (int a = 0; a < grid_.dims(); ++a) FilterAxis(a);
+  for (int a = 0; a < grid_.dims(); ++a) FilterAxis(w_.data(), a, window_[a]);
+  if (!local_) return;
+  // The last class is the largest windows, w_ itself.
+  class_values_.assign(class_window_.size(), w_.data());
+  for (size_t c = 0; c < class_w_.size(); ++c) {
+    if (class_window_[c] == window_) continue;
+    std::memcpy(class_w_[c].data(), v_.data(), v_.size() * sizeof(float));
+    for (int a = 0; a < grid_.dims(); ++a) FilterAxis(class_w_[c].data(), a, class_window_[c][a]);
+    class_values_[c] = class_w_[c].data();
+  }
 }
 
 SweepStats DiscriminatingScheme::Sweep() {
@@ -683,7 +932,8 @@ SweepStats DiscriminatingScheme::Sweep() {
         float& vx = v_[node];
         if (vx >= exit) continue;  // nothing lies above the exit value
         k[last] = m;
-        const int8_t* d = &table_[(row0 + rstride_[last] * m) * columns_];
+        const int64_t row = row0 + rstride_[last] * m;
+        const int8_t* d = &table_[row * columns_];
         for (int i = 0; i < n; ++i) {
           const AxisTerm& t = terms_[i];
           const int64_t count = outer_ ? t.control_combos * t.disturbance_combos : t.control_combos;
@@ -722,9 +972,11 @@ SweepStats DiscriminatingScheme::Sweep() {
         } else {
           // max(V, min over u): a control that keeps V where it is ends the search.
           best = exit;
+          const uint8_t* cls = local_ ? &row_class_[row * pairs_u_] : nullptr;
           for (int64_t a = 0; a < pairs_u_; ++a) {
             if (per_u[a] < 0) continue;
-            best = std::min(best, w_[per_u[a]]);
+            const float* w = cls == nullptr ? w_.data() : class_values_[cls[a]];
+            best = std::min(best, w[per_u[a]]);
             if (best <= vx) break;
           }
         }
@@ -749,8 +1001,8 @@ CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<
   const int n = grid_.dims();
   RowScratch scratch(*this);
   RowFigures figures(n);
-  std::vector<int8_t> row(columns_);
-  TabulateRow(model, k, scratch, row.data(), figures);
+  std::vector<int8_t> row(columns_), need(local_ ? columns_ : 0);
+  TabulateRow(model, k, scratch, row.data(), local_ ? need.data() : nullptr, figures);
   CertifiedChoice best;
   best.reached = std::numeric_limits<double>::infinity();
   std::vector<int> lo(n), hi(n), t(n);
@@ -760,6 +1012,7 @@ CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<
     // NOT_VIABLE end the filter gives the exit value (the control is not certified); beyond
     // an EXTRAPOLATE end V continues as at the end (inside the box already); PERIODIC wraps.
     bool outside = false;
+    const std::vector<int>& window = local_ ? class_window_[ClassOf(need.data(), a)] : window_;
     for (int i = 0; i < n && !outside; ++i) {
       const int64_t at = Land(i, k[i], row[pair_columns_[a * pairs_v_][i]]);
       if (at < 0) {
@@ -767,8 +1020,8 @@ CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<
         break;
       }
       const int c = static_cast<int>(at / grid_.stride(i));
-      lo[i] = c - window_[i];
-      hi[i] = c + window_[i];
+      lo[i] = c - window[i];
+      hi[i] = c + window[i];
       if (grid_.axis(i).boundary == Boundary::kExtrapolate) {
         lo[i] = std::max(lo[i], 0);
         hi[i] = std::min(hi[i], grid_.nodes(i) - 1);
@@ -804,6 +1057,22 @@ CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<
   return best;
 }
 
+std::string DiscriminatingScheme::LocalDescription() const {
+  if (!local_) return "";
+  int64_t blocks = 1;
+  for (int b : blocks_) blocks *= b;
+  std::vector<std::string> classes;
+  const int64_t all = std::max<int64_t>(1, rows_ * pairs_u_);
+  for (size_t c = 0; c < class_window_.size(); ++c) {
+    classes.push_back(absl::StrFormat(
+        "[%s] %.1f%%", absl::StrJoin(class_window_[c], ", "),
+        c < class_pairs_.size() ? 100.0 * static_cast<double>(class_pairs_[c]) / all : 0.0));
+  }
+  return absl::StrCat(", node-local windows over ", blocks, " blocks (",
+                      geo_.bounds.source == "declared" ? "declared" : "estimated",
+                      " bounds each): classes ", absl::StrJoin(classes, ", "));
+}
+
 std::string DiscriminatingScheme::Describe() const {
   auto fmt = [](const std::vector<double>& v) {
     return absl::StrJoin(v, ", ", [](std::string* out, double x) {
@@ -823,7 +1092,8 @@ std::string DiscriminatingScheme::Describe() const {
       outer_ ? "dilation" : "one-step error", " [", fmt(margin_cells), "] cells, windows [",
       absl::StrJoin(window_, ", "), "] nodes, bounds ", geo_.bounds.source, ", ", columns_,
       " columns x ", rows_, " rows, ", pairs_u_ * pairs_v_, outer_ ? " (u, v) pairs" : " controls",
-      ", ", threads_, " threads", empty_reason_.empty() ? "" : "; ", empty_reason_);
+      ", ", threads_, " threads", LocalDescription(), empty_reason_.empty() ? "" : "; ",
+      empty_reason_);
 }
 
 }  // namespace
@@ -987,6 +1257,9 @@ absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> CertifiedStrategy::Of(
   p.controls = kernel.controls;
   p.disturbances = kernel.disturbances;
   p.settings.algorithm = AlgorithmKind::kInner;
+  // The windows the kernel was solved with (older files have no such option: global).
+  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(kernel.spec_json);
+  p.settings.local_bounds = spec.ok() && spec->solver().local_bounds();
   p.settings.time_step = TimeStepKind::kFixed;
   p.settings.fixed_delta = kernel.stats.delta_min;
   ASSIGN_OR_RETURN(std::shared_ptr<const CertifiedStrategy> s, Make(p, kernel.stats.delta_min));

@@ -191,7 +191,9 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
   if (problem.settings.algorithm != AlgorithmKind::kUpwind) {
     // The iterate, its filtered copy, and one byte per tabulated column (estimated as 8 per
     // node: the aircraft's 45 columns over its 10 chi_K nodes are 4.5).
-    return n * 16;
+    // Node-local windows (INNER): a filtered copy per further window class, each column's
+    // own window while the classes are chosen, and a class byte per (row, control).
+    return n * (problem.settings.local_bounds ? 16 + 4 * (kLocalWindowClasses - 1) + 12 : 16);
   }
   const bool reference = problem.settings.scheme == SchemeKind::kReference;
   // reference: two double arrays (Jacobi) + g; fast: one float array (+ g for MODEL, and a
@@ -301,6 +303,12 @@ absl::StatusOr<SolverSettings> SettingsFromSpec(const viab::v1::SolverOptions& o
         "searches its candidates)");
   }
   s.interval_controls = o.interval_controls() && s.algorithm == AlgorithmKind::kOuter;
+  if (o.local_bounds() && s.algorithm != AlgorithmKind::kInner) {
+    return absl::InvalidArgumentError(
+        "solver.local_bounds: only the INNER algorithm takes node-local windows (set "
+        "solver.algorithm INNER)");
+  }
+  s.local_bounds = o.local_bounds();
   s.scheme = o.scheme() == viab::v1::REFERENCE ? SchemeKind::kReference : SchemeKind::kFast;
   switch (o.time_step()) {
     case viab::v1::GLOBAL_CFL:

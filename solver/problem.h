@@ -39,6 +39,9 @@ constexpr size_t kMaxSpecNameBytes = 1024;
 // stable step, and the fast scheme tabulates f in float32.
 constexpr double kMaxDynamicsRate = 1e30;
 
+// INNER with local bounds: how many window classes (filtered copies of V) a sweep keeps.
+constexpr int kLocalWindowClasses = 8;
+
 struct SolverSettings {
   AlgorithmKind algorithm = AlgorithmKind::kUpwind;
   SchemeKind scheme = SchemeKind::kFast;
@@ -54,6 +57,8 @@ struct SolverSettings {
   bool tail_extrapolation = false;
   // OUTER: controls that drive one state affinely taken as intervals (IntervalControls).
   bool interval_controls = false;
+  // INNER: windows and one-step errors per node and block (SolverOptions.local_bounds).
+  bool local_bounds = false;
 
   // The tolerance as a rate |dV/dt|, the quantity actually compared.
   double tolerance_rate() const { return tolerance / kToleranceReferenceStep; }

@@ -91,6 +91,13 @@ absl::Status CheckResumable(const Problem& problem, const Kernel& checkpoint) {
         "resume: checkpoint was solved with solver.interval_controls ", was_interval,
         ", the spec asks for ", problem.settings.interval_controls, " (solve without resume)"));
   }
+  // Node-local windows change INNER's operator (older files have no such option: false).
+  const bool was_local = was.ok() && was->solver().local_bounds();
+  if (asked == AlgorithmKind::kInner && was_local != problem.settings.local_bounds) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "resume: checkpoint was solved with solver.local_bounds ", was_local,
+        ", the spec asks for ", problem.settings.local_bounds, " (solve without resume)"));
+  }
   return absl::OkStatus();
 }
 

@@ -2,6 +2,7 @@
 // model on their components, their declared structure, their coupling's two modes.
 #include "sim/reduced/sub_games.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -10,6 +11,7 @@
 
 #include "base/file.h"
 #include "gtest/gtest.h"
+#include "solver/discriminating_scheme.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
 #include "tests/sim/aircraft_test_kernel.h"
@@ -223,6 +225,108 @@ TEST(SubGamesTest, ShippedSpecsBuild) {
     EXPECT_EQ(game->cooperative(), problem->settings.algorithm == AlgorithmKind::kOuter) << path;
   }
   EXPECT_GE(specs, 12);
+}
+
+// Node-local windows (solver.local_bounds): the lateral game under the quarter band around the
+// trim, at 400^2, is empty with the one global window per axis (the largest spread anywhere,
+// near |mu_K| = 13 deg) and non-empty with each node's own. Its certified strategy is checked
+// by integrating the game itself, not by the solver's arithmetic: from viable nodes and the
+// corners of their cells, u* held for delta against winds and coupling states at vertices and
+// inside their boxes (some switching halfway) lands in a viable cell.
+TEST(SubGamesTest, LocalWindowsFindTheLateralKernelAndItsStrategyHolds) {
+  absl::StatusOr<std::string> json = base::ReadFile(std::string(VIAB_EXAMPLES_DIR) +
+                                                    "/decomposed/lateral_inner_quarter_band.json");
+  ASSERT_TRUE(json.ok()) << json.status();
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(*json);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  for (auto& axis : *spec->mutable_axes()) axis.set_nodes(400);
+  spec->mutable_solver()->set_threads(2);
+  absl::StatusOr<Problem> global_problem = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(global_problem.ok()) << global_problem.status();
+  spec->mutable_solver()->set_local_bounds(true);
+  absl::StatusOr<Problem> problem = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(problem.ok()) << problem.status();
+  absl::StatusOr<Kernel> global = Solve(*global_problem);
+  absl::StatusOr<Kernel> local = Solve(*problem);
+  ASSERT_TRUE(global.ok() && local.ok()) << global.status() << local.status();
+  ASSERT_EQ(local->stats.soundness, Soundness::kInner) << local->stats.soundness_note;
+  EXPECT_NE(local->stats.description.find("node-local windows"), std::string::npos);
+  // Each node's windows are at most the global ones: the local kernel holds the global one.
+  for (int64_t k = 0; k < local->grid.size(); ++k) {
+    if (global->values[k] <= 0) {
+      ASSERT_LE(local->values[k], 0.0f) << "node " << k;
+    }
+  }
+  EXPECT_GT(local->stats.kernel_fraction, 0.3) << local->stats.description;
+  EXPECT_LT(global->stats.kernel_fraction, local->stats.kernel_fraction / 2);
+  EXPECT_LE(local->Value(std::vector<double>{0.0, 0.0}), 0.0) << "the trim is not viable";
+
+  const Dynamics& model = *problem->model;
+  absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> strategy =
+      CertifiedStrategy::Of(*local, model);
+  ASSERT_TRUE(strategy.ok()) << strategy.status();
+  const double delta = (*strategy)->delta();
+  const CandidateSet& dist = problem->disturbances;
+  const int nq = dist.components();
+  std::mt19937 rng(25);
+  auto wind = [&](bool vertex) {
+    std::vector<double> v(nq);
+    for (int k = 0; k < nq; ++k) {
+      v[k] = vertex ? (rng() % 2 == 0 ? dist.lower(k) : dist.upper(k))
+                    : Uniform(rng, dist.lower(k), dist.upper(k));
+    }
+    return v;
+  };
+  std::vector<int64_t> viable;
+  for (int64_t k = 0; k < local->grid.size(); ++k) {
+    if (local->values[k] <= 0) viable.push_back(k);
+  }
+  std::shuffle(viable.begin(), viable.end(), rng);
+  viable.resize(std::min<size_t>(viable.size(), 300));
+  const Grid& grid = local->grid;
+  std::vector<double> x(2), y(2), k1(2), k2(2), k3(2), k4(2), tmp(2);
+  int64_t flights = 0;
+  for (int64_t node : viable) {
+    grid.Coordinates(node, absl::MakeSpan(x));
+    const CertifiedStrategy::Choice c = (*strategy)->At(model, local->values, x);
+    ASSERT_EQ(c.flat, node);
+    for (int corner = 0; corner < 5; ++corner) {
+      for (int w = 0; w < 12; ++w) {
+        const std::vector<double> first = wind(w < 8), second = w % 3 == 0 ? wind(true) : first;
+        for (int i = 0; i < 2; ++i) {
+          const double side = corner == 4 ? 0.0 : ((corner >> i) & 1 ? 0.4999 : -0.4999);
+          y[i] = x[i] + side * grid.spacing(i);
+        }
+        constexpr int kSteps = 20;
+        const double dt = delta / kSteps;
+        for (int s = 0; s < kSteps; ++s) {
+          const std::vector<double>& v = s < kSteps / 2 ? first : second;
+          auto f = [&](const std::vector<double>& at, std::vector<double>& out) {
+            model.Evaluate(at, c.u, v, absl::MakeSpan(out));
+          };
+          f(y, k1);
+          for (int i = 0; i < 2; ++i) tmp[i] = y[i] + dt / 2 * k1[i];
+          f(tmp, k2);
+          for (int i = 0; i < 2; ++i) tmp[i] = y[i] + dt / 2 * k2[i];
+          f(tmp, k3);
+          for (int i = 0; i < 2; ++i) tmp[i] = y[i] + dt * k3[i];
+          f(tmp, k4);
+          for (int i = 0; i < 2; ++i) y[i] += dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        }
+        int idx[2];
+        for (int i = 0; i < 2; ++i) {
+          ASSERT_LE(y[i], grid.axis(i).upper) << "node " << node << " leaves the box";
+          ASSERT_GE(y[i], grid.axis(i).lower) << "node " << node << " leaves the box";
+          idx[i] = static_cast<int>(std::lround((y[i] - grid.axis(i).lower) / grid.spacing(i)));
+        }
+        ASSERT_LE(local->values[grid.Flatten(idx)], 0.0f)
+            << "node " << node << " (" << x[0] << ", " << x[1] << ") lands at (" << y[0] << ", "
+            << y[1] << ")";
+        ++flights;
+      }
+    }
+  }
+  EXPECT_EQ(flights, 300 * 5 * 12);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
 #include "solver/bounds.h"
@@ -397,6 +398,65 @@ TEST(DiscriminatingTest, ExactLagsKeepInnerInsideExactInsideOuter) {
       EXPECT_EQ(outer.stats.soundness, Soundness::kOuter);
       EXPECT_EQ(Classify(outer, exact).missed, 0) << "exact kernel nodes the outer kernel misses";
     }
+  }
+}
+
+// Node-local windows (solver.local_bounds, docs/solver.md "Node-local windows") on the two
+// closed-form games: each node's window is at most the global one, so the local kernel holds
+// the global one node by node, and it stays inside the exact kernel. Only INNER takes them,
+// and a resume keeps the choice.
+TEST(DiscriminatingTest, LocalWindowsStayInsideTheExactKernel) {
+  auto local = [](std::string json) {
+    json.replace(json.find(R"("algorithm": "INNER")"), 20,
+                 R"("algorithm": "INNER", "local_bounds": true)");
+    return json;
+  };
+  const std::string lag = R"({
+    "model": "lag_integrator", "parameters": {"k": 2},
+    "axes": [{"name": "x", "lower": -1, "upper": 1, "nodes": 101},
+             {"name": "y", "lower": -1, "upper": 1, "nodes": 101}],
+    "controls": [{"name": "u", "lower": -1, "upper": 1, "count": 21}],
+    "disturbances": [{"name": "v", "lower": -0.5, "upper": 0.5, "count": 2}],
+    "solver": {"algorithm": "INNER"}})";
+  struct Game {
+    std::string json;
+    std::function<bool(double, double)> exact;
+  };
+  for (const Game& g :
+       {Game{DoubleIntegratorAlgorithmJson(101, "INNER"),
+             [](double x, double y) { return DoubleIntegratorViable(x, y, 0.5); }},
+        Game{lag, [](double x, double y) { return LagIntegratorViable(x, y, 0.5, 2.0); }}}) {
+    const Kernel global = MustSolve(MustBuild(g.json));
+    const Kernel k = MustSolve(MustBuild(local(g.json)));
+    SCOPED_TRACE(k.stats.description);
+    EXPECT_EQ(k.stats.soundness, Soundness::kInner);
+    EXPECT_EQ(k.stats.stop_reason, StopReason::kFixedPoint);
+    EXPECT_NE(k.stats.description.find("node-local windows"), std::string::npos);
+    const Classified c = Classify(k, g.exact);
+    EXPECT_EQ(c.outside_exact, 0) << "local inner kernel nodes outside the exact kernel";
+    int64_t lost = 0;
+    for (int64_t node = 0; node < k.grid.size(); ++node) {
+      lost += global.values[node] <= 0 && k.values[node] > 0;
+    }
+    EXPECT_EQ(lost, 0) << "global inner nodes the local kernel drops";
+    EXPECT_GE(k.stats.kernel_nodes, global.stats.kernel_nodes);
+    EXPECT_GT(k.stats.kernel_nodes, 0);
+    // Resumes continue only the same windows.
+    absl::StatusOr<Kernel> resumed = Solve(MustBuild(g.json), {}, &k);
+    ASSERT_FALSE(resumed.ok());
+    EXPECT_NE(resumed.status().message().find("local_bounds"), std::string::npos)
+        << resumed.status();
+  }
+  for (const char* other : {"OUTER", "UPWIND"}) {
+    std::string json = DoubleIntegratorAlgorithmJson(21, other);
+    const std::string was = absl::StrCat(R"("algorithm": ")", other, R"(")");
+    json.replace(json.find(was), was.size(), absl::StrCat(was, R"(, "local_bounds": true)"));
+    absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(json);
+    ASSERT_TRUE(spec.ok()) << spec.status();
+    absl::StatusOr<Problem> refused = BuildProblem(*spec, testing::ExampleModels());
+    ASSERT_FALSE(refused.ok()) << other;
+    EXPECT_NE(refused.status().message().find("solver.local_bounds"), std::string::npos)
+        << refused.status();
   }
 }
 
