@@ -143,6 +143,22 @@ void PrintInfo(const v1::KernelInfo& k) {
   }
   std::printf("kernel     %.3f%% of the grid, V in [%.4g, %.4g], %.2f s wall\n",
               100 * s.kernel_fraction(), k.value_min(), k.value_max(), s.wall_seconds());
+  if (k.parts_size() > 0) {
+    std::printf("parts      %d, V the largest of their values\n", k.parts_size());
+    for (int i = 0; i < k.parts_size(); ++i) {
+      const v1::KernelPartInfo& p = k.parts(i);
+      std::string axes;
+      for (const v1::AxisInfo& a : p.axes()) {
+        absl::StrAppend(
+            &axes, axes.empty() ? "" : " x ",
+            absl::StrFormat("%s [%g, %g] %u", a.name(), a.lower(), a.upper(), a.nodes()));
+      }
+      std::printf("  [%d] %s: model %s on %s = %llu nodes; %s, soundness %s, %.3f%% viable\n", i,
+                  p.title().empty() ? "-" : p.title().c_str(), p.model().c_str(), axes.c_str(),
+                  static_cast<unsigned long long>(p.nodes()), p.stats().algorithm().c_str(),
+                  p.stats().soundness().c_str(), 100 * p.stats().kernel_fraction());
+    }
+  }
   if (k.has_verification()) {
     const v1::Verification& v = k.verification();
     std::printf("verify     %llu viable + %llu non-viable starts, %g s, tau %.4g s, seed %llu\n",

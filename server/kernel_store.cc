@@ -10,6 +10,7 @@
 #include "base/file.h"
 #include "base/status_macros.h"
 #include "server/log.h"
+#include "solver/composite.h"
 #include "solver/kernel_io.h"
 
 namespace viab::server {
@@ -79,11 +80,7 @@ absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& nam
                                             kernel.grid.dims()));
   }
   loaded->model = *std::move(model);
-  if (!kernel.values.empty()) {
-    auto [lo, hi] = std::minmax_element(kernel.values.begin(), kernel.values.end());
-    loaded->value_min = *lo;
-    loaded->value_max = *hi;
-  }
+  ValueRange(kernel, &loaded->value_min, &loaded->value_max);
   loaded->kernel = std::move(kernel);
   return loaded;
 }

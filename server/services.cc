@@ -13,6 +13,7 @@
 #include "base/status_macros.h"
 #include "server/log.h"
 #include "server/sealed_file.h"
+#include "solver/composite.h"
 #include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/rollout.h"
@@ -192,6 +193,36 @@ void Audit(const Call& call, absl::string_view method, const Authorizer::Result&
 
 // KernelService.
 
+namespace {
+
+// A solve's account as the API's SolverStats (a kernel's, or a composite's part's).
+void FillStats(const SolveStats& st, v1::SolverStats* s) {
+  s->set_scheme(SchemeName(st.scheme));
+  s->set_time_step(TimeStepName(st.time_step));
+  s->set_description(st.description);
+  s->set_stop_reason(StopReasonName(st.stop_reason));
+  s->set_threads(st.threads);
+  s->set_iterations(st.iterations);
+  s->set_setup_seconds(st.setup_seconds);
+  s->set_wall_seconds(st.wall_seconds);
+  s->set_delta_min_s(st.delta_min);
+  s->set_delta_max_s(st.delta_max);
+  s->set_horizon_s(st.horizon);
+  s->set_tolerance(st.tolerance);
+  s->set_residual(st.residual);
+  s->set_kernel_nodes(st.kernel_nodes);
+  s->set_kernel_fraction(st.kernel_fraction);
+  s->set_acceleration(AccelerationName(st.acceleration));
+  s->set_extrapolation_jumps(st.extrapolation_jumps);
+  s->set_extrapolation_undone(st.extrapolation_undone);
+  s->set_algorithm(AlgorithmName(st.algorithm));
+  s->set_soundness(SoundnessName(st.soundness));
+  s->set_soundness_note(st.soundness_note);
+  s->set_bounds(st.bounds);
+}
+
+}  // namespace
+
 grpc::Status KernelServiceImpl::ListKernels(const Call&, const v1::ListKernelsRequest*,
                                             v1::ListKernelsResponse* response) {
   for (const auto& k : store_->List()) {
@@ -223,29 +254,19 @@ grpc::Status KernelServiceImpl::GetKernel(const Call&, const v1::GetKernelReques
   for (const auto& [name, value] : k.parameters) (*info->mutable_parameters())[name] = value;
   FillLayout(k, info->mutable_axes(), info->mutable_controls(), info->mutable_disturbances());
   info->set_spec_json(k.spec_json);
-  v1::SolverStats* s = info->mutable_stats();
-  s->set_scheme(SchemeName(k.stats.scheme));
-  s->set_time_step(TimeStepName(k.stats.time_step));
-  s->set_description(k.stats.description);
-  s->set_stop_reason(StopReasonName(k.stats.stop_reason));
-  s->set_threads(k.stats.threads);
-  s->set_iterations(k.stats.iterations);
-  s->set_setup_seconds(k.stats.setup_seconds);
-  s->set_wall_seconds(k.stats.wall_seconds);
-  s->set_delta_min_s(k.stats.delta_min);
-  s->set_delta_max_s(k.stats.delta_max);
-  s->set_horizon_s(k.stats.horizon);
-  s->set_tolerance(k.stats.tolerance);
-  s->set_residual(k.stats.residual);
-  s->set_kernel_nodes(k.stats.kernel_nodes);
-  s->set_kernel_fraction(k.stats.kernel_fraction);
-  s->set_acceleration(AccelerationName(k.stats.acceleration));
-  s->set_extrapolation_jumps(k.stats.extrapolation_jumps);
-  s->set_extrapolation_undone(k.stats.extrapolation_undone);
-  s->set_algorithm(AlgorithmName(k.stats.algorithm));
-  s->set_soundness(SoundnessName(k.stats.soundness));
-  s->set_soundness_note(k.stats.soundness_note);
-  s->set_bounds(k.stats.bounds);
+  FillStats(k.stats, info->mutable_stats());
+  if (k.composite != nullptr) {
+    for (const KernelPart& part : k.composite->parts) {
+      const Kernel& pk = part.kernel;
+      v1::KernelPartInfo* pi = info->add_parts();
+      pi->set_title(pk.name);
+      pi->set_model(pk.model);
+      for (const auto& [name, value] : pk.parameters) (*pi->mutable_parameters())[name] = value;
+      FillLayout(pk, pi->mutable_axes(), pi->mutable_controls(), pi->mutable_disturbances());
+      pi->set_nodes(pk.grid.size());
+      FillStats(pk.stats, pi->mutable_stats());
+    }
+  }
   info->set_complete(k.complete);
   info->set_nodes(k.grid.size());
   info->set_file_bytes(l.file_bytes);

@@ -360,6 +360,12 @@ bool ParseProgressLine(const std::string& line, Progress* p) {
       have_iteration = true;
     } else if (key == "max_iterations" && absl::SimpleAtoi(value, &u)) {
       out.max_iterations = u;
+    } else if (key == "part" && absl::SimpleAtoi(value, &u)) {
+      out.part = static_cast<uint32_t>(u);
+    } else if (key == "parts" && absl::SimpleAtoi(value, &u)) {
+      out.parts = static_cast<uint32_t>(u);
+    } else if (key == "part_model") {
+      out.part_model = std::string(value);
     } else if (absl::SimpleAtod(value, &d)) {
       for (const auto& [name, field] : kDoubleFields) {
         if (key == name) out.*field = d;

@@ -39,6 +39,9 @@ void CopyProgress(const Progress& p, v1::JobProgress* out) {
   out->set_elapsed_seconds(p.elapsed_seconds);
   out->set_eta_seconds(p.eta_seconds);
   out->set_fraction_done(p.fraction_done);
+  out->set_part(p.part);
+  out->set_parts(p.parts);
+  out->set_part_model(p.part_model);
 }
 
 // The spec as the server will solve it: the server's thread count where the spec has none,
@@ -212,6 +215,11 @@ absl::StatusOr<v1::Job> SolveManager::Submit(const v1::ProblemSpec& spec, const 
   // OUTER's and INNER's step against their tables (the bounds are estimated: milliseconds).
   if (absl::Status step = CheckKernelStep(*problem); !step.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("spec: ", step.message()));
+  }
+  for (size_t i = 0; i < problem->parts.size(); ++i) {
+    if (absl::Status step = CheckKernelStep(problem->parts[i]); !step.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("spec: parts[", i, "].", step.message()));
+    }
   }
   auto e = std::make_shared<Entry>();
   {

@@ -17,6 +17,7 @@ add_library(viab_solver
   acceleration.cc
   kinds.cc
   kernel.cc
+  composite.cc
   feedback.cc
   rollout.cc
   verify.cc
@@ -26,7 +27,8 @@ add_library(viab_solver
   models/double_integrator.cc
   models/air3d.cc
   models/linear_chain.cc
-  models/lag_integrator.cc)
+  models/lag_integrator.cc
+  models/coupled_integrators.cc)
 viab_target_includes(viab_solver solver)  # with solver/models; solver/mpi is viab_solver_mpi's
 target_link_libraries(viab_solver
   PUBLIC viab_proto absl::status absl::statusor absl::strings absl::span

@@ -402,6 +402,11 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         " model evaluations, over the limit of ", kMaxFeedbackEvaluations));
   }
 
+  if (p.rule == FeedbackRule::kCertified && kernel.composite != nullptr) {
+    return absl::FailedPreconditionError(
+        "policy.rule CERTIFIED: a composite kernel's parts each certify their own strategy on "
+        "their own axes, which is not served yet; use PLAIN, LOOKAHEAD or SAFETY_FILTER");
+  }
   if (p.rule == FeedbackRule::kCertified && controls != nullptr && controls != &kernel.controls) {
     return absl::InvalidArgumentError(
         "controls: rule certified uses the kernel's own candidates (leave controls empty)");

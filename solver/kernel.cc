@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "solver/composite.h"
 #include "solver/cpu_dispatch.h"
 
 namespace viab {
@@ -21,6 +22,7 @@ void WithholdUnfinishedClaim(SolveStats& stats) {
 // Dispatched (cpu_dispatch.h): the corner gather and the contraction are its vector loops, and
 // every query of a flight's feedback runs through here.
 VIAB_CPU_CLONES double Kernel::Value(absl::Span<const double> x) const {
+  if (composite != nullptr) return CompositeValue(*composite, x);
   const int n = grid.dims();
   int64_t base = 0;
   double weight[kMaxStates];

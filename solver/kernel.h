@@ -82,6 +82,7 @@ struct SolveStats {
 };
 
 class CertifiedStrategy;  // solver/discriminating_scheme.h
+struct CompositeParts;    // solver/composite.h
 
 // What queries derive from a kernel's grid, candidates, model and delta on first use and
 // keep: INNER's certified strategy (its windows need one pass of f over the grid). Copies
@@ -109,10 +110,15 @@ struct Kernel {
   bool complete = false;      // false: a checkpoint
   SolveStats stats;
   std::shared_ptr<KernelCache> cache = std::make_shared<KernelCache>();
+  // A composite (a game solved as sub-games, solver/composite.h): the parts' kernels; then
+  // `values` is empty, `grid` is the whole game's box (its nodes lay out slices only) and
+  // the model and candidates are the whole game's. Null for a single game.
+  std::shared_ptr<const CompositeParts> composite;
 
   // L^h[V](x): multilinear interpolation; beyond a NOT_VIABLE end the value is at least
   // the box distance (positive), beyond an EXTRAPOLATE end it is continued constantly,
-  // a PERIODIC axis wraps. x has grid.dims() entries in the model's units.
+  // a PERIODIC axis wraps. x has grid.dims() entries in the model's units. A composite:
+  // the largest of its parts' values (CompositeValue).
   double Value(absl::Span<const double> x) const;
 };
 

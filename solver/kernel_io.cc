@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "base/file.h"
 #include "base/status_macros.h"
+#include "solver/composite.h"
 
 namespace viab {
 namespace {
@@ -266,16 +267,14 @@ bool WriteVerification(hid_t stats, const Verification& v) {
          WriteStrings(h, "leak_face", face);
 }
 
-// What failed, or nullptr.
-const char* WriteFile(const Kernel& k, const std::string& path) {
-  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
-  if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return "HDF5 file properties";
-  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
-  if (!file.ok()) return "cannot create the file (directory not writable?)";
-  const hid_t f = file.get();
+// One kernel's items under `f` (the file's root, or a composite's part group): a composite's
+// root has no value, and its parts follow (WriteFile). False if HDF5 refused one.
+bool WriteContents(hid_t f, const Kernel& k) {
+  const bool composite = k.composite != nullptr;
   bool ok =
       WriteStringAttr(f, "format", kKernelFormat) &&
-      WriteScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32, kKernelFormatVersion) &&
+      WriteScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32,
+                               composite ? kCompositeKernelFormatVersion : kKernelFormatVersion) &&
       WriteStringAttr(f, "name", k.name) && WriteStringAttr(f, "model", k.model) &&
       WriteScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32, k.complete ? 1 : 0) &&
       // An attribute holds under 64 KiB: a longer spec is a one-string dataset.
@@ -285,8 +284,8 @@ const char* WriteFile(const Kernel& k, const std::string& path) {
   // The value function.
   std::vector<hsize_t> dims;
   for (int i = 0; i < n; ++i) dims.push_back(k.grid.nodes(i));
-  ok = ok && WriteArray(f, "value", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, k.values, dims);
-  {
+  if (!composite) {
+    ok = ok && WriteArray(f, "value", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, k.values, dims);
     Handle ds(H5Dopen2(f, "value", H5P_DEFAULT), H5Dclose);
     ok = ok && ds.ok() &&
          WriteScalarAttr<uint32_t>(ds.get(), "crc32", H5T_NATIVE_UINT32, Crc32(k.values));
@@ -390,6 +389,30 @@ const char* WriteFile(const Kernel& k, const std::string& path) {
          WriteArray(st.get(), "kernel_history", H5T_NATIVE_INT64, H5T_STD_I64LE, s.kernel_history,
                     {static_cast<hsize_t>(s.kernel_history.size())}) &&
          (!s.verification.present || WriteVerification(st.get(), s.verification));
+  }
+  return ok;
+}
+
+// What failed, or nullptr.
+const char* WriteFile(const Kernel& k, const std::string& path) {
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  if (!fcpl.ok() || H5Pset_userblock(fcpl.get(), kUserBlock) < 0) return "HDF5 file properties";
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) return "cannot create the file (directory not writable?)";
+  const hid_t f = file.get();
+  bool ok = WriteContents(f, k);
+  if (ok && k.composite != nullptr) {
+    // /parts/<i>: each part a whole single-game kernel of its own.
+    Handle parts(H5Gcreate2(f, "parts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    const std::vector<KernelPart>& list = k.composite->parts;
+    ok = parts.ok() && WriteScalarAttr<int32_t>(parts.get(), "count", H5T_NATIVE_INT32,
+                                                static_cast<int32_t>(list.size()));
+    for (size_t i = 0; ok && i < list.size(); ++i) {
+      const std::string nm = absl::StrCat(i);
+      Handle g(H5Gcreate2(parts.get(), nm.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Gclose);
+      ok = g.ok() && WriteContents(g.get(), list[i].kernel);
+    }
   }
   if (!ok) return "HDF5 refused to write an item of the file";
   // The space was checked before the write started: a flush that fails is the disk's.
@@ -497,17 +520,19 @@ absl::StatusOr<std::vector<std::string>> ReadStrings(hid_t loc, const char* name
 }
 
 // The file's identity: format and version, name, model, whether complete, the spec.
-absl::Status ReadHeader(hid_t f, Kernel& k) {
+// `version` gets the format version (kCompositeKernelFormatVersion: a composite's root).
+absl::Status ReadHeader(hid_t f, Kernel& k, int32_t* version_out) {
   ASSIGN_OR_RETURN(auto format, ReadStringAttr(f, "format"));
   if (format != kKernelFormat) {
     return absl::DataLossError(absl::StrCat("not a Viab kernel (format '", format, "')"));
   }
   ASSIGN_OR_RETURN(auto version, ReadScalarAttr<int32_t>(f, "format_version", H5T_NATIVE_INT32));
-  if (version != kKernelFormatVersion) {
-    return absl::DataLossError(absl::StrCat("kernel format version ", version,
-                                            " is not supported (this build reads ",
-                                            kKernelFormatVersion, ")"));
+  if (version != kKernelFormatVersion && version != kCompositeKernelFormatVersion) {
+    return absl::DataLossError(absl::StrCat(
+        "kernel format version ", version, " is not supported (this build reads ",
+        kKernelFormatVersion, " and, for composites, ", kCompositeKernelFormatVersion, ")"));
   }
+  *version_out = version;
   ASSIGN_OR_RETURN(auto name, ReadStringAttr(f, "name"));
   ASSIGN_OR_RETURN(auto model, ReadStringAttr(f, "model"));
   ASSIGN_OR_RETURN(auto complete, ReadScalarAttr<int32_t>(f, "complete", H5T_NATIVE_INT32));
@@ -771,24 +796,82 @@ absl::Status ReadStats(hid_t f, Kernel& k) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<Kernel> ReadFile(hid_t f) {
+// A composite's /parts: each a single-game kernel on whole-game axes, each axis owned once.
+absl::Status ReadParts(hid_t f, Kernel& k);
+
+absl::StatusOr<Kernel> ReadFile(hid_t f, bool part = false) {
   Kernel k;
-  RETURN_IF_ERROR(ReadHeader(f, k));
+  int32_t version = 0;
+  RETURN_IF_ERROR(ReadHeader(f, k, &version));
+  const bool composite = version == kCompositeKernelFormatVersion;
+  if (part && composite) return absl::DataLossError("a composite's part is a composite itself");
   RETURN_IF_ERROR(ReadGrid(f, k));
-  RETURN_IF_ERROR(ReadValues(f, k));
+  if (!composite) RETURN_IF_ERROR(ReadValues(f, k));
   RETURN_IF_ERROR(ReadModel(f, k));
   RETURN_IF_ERROR(ReadStats(f, k));
+  if (composite) RETURN_IF_ERROR(ReadParts(f, k));
   return k;
+}
+
+absl::Status ReadParts(hid_t f, Kernel& k) {
+  Handle parts(H5Gopen2(f, "parts", H5P_DEFAULT), H5Gclose);
+  if (!parts.ok()) return absl::DataLossError("composite: missing group 'parts'");
+  ASSIGN_OR_RETURN(auto count, ReadScalarAttr<int32_t>(parts.get(), "count", H5T_NATIVE_INT32));
+  if (count < 1 || count > k.grid.dims()) {
+    return absl::DataLossError(
+        absl::StrCat("parts: count ", count, " for ", k.grid.dims(), " axes"));
+  }
+  auto composite = std::make_shared<CompositeParts>();
+  std::vector<bool> owned(static_cast<size_t>(k.grid.dims()), false);
+  for (int32_t i = 0; i < count; ++i) {
+    const std::string nm = absl::StrCat(i);
+    const std::string where = absl::StrCat("parts/", i, "/");
+    Handle g(H5Gopen2(parts.get(), nm.c_str(), H5P_DEFAULT), H5Gclose);
+    if (!g.ok()) return absl::DataLossError(absl::StrCat("missing group '", where, "'"));
+    absl::StatusOr<Kernel> part = ReadFile(g.get(), true);
+    if (!part.ok()) return absl::DataLossError(absl::StrCat(where, part.status().message()));
+    absl::StatusOr<std::vector<int>> axes = PartAxes(k.grid, part->grid);
+    if (!axes.ok()) return absl::DataLossError(absl::StrCat(where, axes.status().message()));
+    for (int w : *axes) {
+      if (owned[w]) {
+        return absl::DataLossError(
+            absl::StrCat(where, "axis ", k.grid.axis(w).name, " owned by an earlier part too"));
+      }
+      owned[w] = true;
+    }
+    composite->parts.push_back({*std::move(part), *std::move(axes)});
+  }
+  k.composite = std::move(composite);
+  return absl::OkStatus();
 }
 
 }  // namespace
 
 absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
-  if (static_cast<int64_t>(kernel.values.size()) != kernel.grid.size()) {
-    return absl::InvalidArgumentError("kernel: values do not match the grid");
+  std::vector<const Kernel*> singles = {&kernel};
+  if (kernel.composite != nullptr) {
+    if (!kernel.values.empty() || kernel.composite->parts.empty()) {
+      return absl::InvalidArgumentError("kernel: a composite holds parts and no values of its own");
+    }
+    singles.clear();
+    for (const KernelPart& p : kernel.composite->parts) singles.push_back(&p.kernel);
   }
-  if (absl::Status s = CheckValuesFinite(kernel); !s.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat("writing kernel ", path, ": ", s.message()));
+  uint64_t value_bytes = 0;
+  for (size_t i = 0; i < singles.size(); ++i) {
+    const Kernel& k = *singles[i];
+    const std::string which =
+        kernel.composite != nullptr ? absl::StrCat("parts[", i, "]: ") : std::string();
+    if (k.composite != nullptr || static_cast<int64_t>(k.values.size()) != k.grid.size()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("kernel: ", which, "values do not match the grid"));
+    }
+    if (absl::Status s = CheckValuesFinite(k); !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("writing kernel ", path, ": ", which, s.message()));
+    }
+    value_bytes += k.values.size() * sizeof(float) +
+                   k.stats.residual_history.size() * sizeof(double) +
+                   k.stats.kernel_history.size() * sizeof(int64_t) + k.spec_json.size();
   }
   namespace fs = std::filesystem;
   const fs::path target(path);
@@ -801,10 +884,7 @@ absl::Status WriteKernel(const Kernel& kernel, const std::string& path) {
   struct statvfs vfs;
   if (statvfs(dir.c_str(), &vfs) == 0) {
     const uint64_t free_bytes = static_cast<uint64_t>(vfs.f_bavail) * vfs.f_frsize;
-    const uint64_t need = kernel.values.size() * sizeof(float) +
-                          kernel.stats.residual_history.size() * sizeof(double) +
-                          kernel.stats.kernel_history.size() * sizeof(int64_t) +
-                          kernel.spec_json.size() + (uint64_t{256} << 10);
+    const uint64_t need = value_bytes + kernel.spec_json.size() + (uint64_t{256} << 10);
     if (need > free_bytes) {
       return absl::ResourceExhaustedError(
           absl::StrCat("writing kernel ", path, ": no space left on device (", free_bytes,

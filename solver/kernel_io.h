@@ -16,6 +16,10 @@ inline constexpr char kKernelFormat[] = "viab.kernel";
 // 2: a 512-byte HDF5 user block in front carries a CRC-32 of the whole HDF5 part, checked
 // before libhdf5 parses anything (docs/kernel-format.md).
 inline constexpr int kKernelFormatVersion = 2;
+// A composite kernel's root (docs/kernel-format.md, "Composite kernels"): the whole game's
+// items without a value, and /parts/<i>, each a version-2 kernel of its own. Single games
+// stay version 2, so older readers read them unchanged and refuse a composite by version.
+inline constexpr int kCompositeKernelFormatVersion = 3;
 
 absl::Status WriteKernel(const Kernel& kernel, const std::string& path);
 

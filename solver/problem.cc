@@ -10,6 +10,7 @@
 #include "base/status_macros.h"
 #include "google/protobuf/util/json_util.h"
 #include "solver/acceleration.h"
+#include "solver/slice.h"
 #include "solver/units.h"
 
 namespace viab {
@@ -446,6 +447,77 @@ absl::Status CheckDynamicsOnTheBox(const Problem& p) {
   return absl::OkStatus();
 }
 
+// A composite's parts (docs/solver.md, "Composite kernels"): each a problem of its own whose
+// axes are whole-game axes by name, with the same unit and boundary, inside the whole box,
+// each owned by at most one part. The whole game's solver passes threads and
+// memory_budget_mib down and takes nothing else.
+absl::Status BuildParts(const viab::v1::ProblemSpec& spec, const ModelRegistry& registry,
+                        Problem& whole) {
+  viab::v1::SolverOptions rest = spec.solver();
+  rest.clear_threads();
+  rest.clear_memory_budget_mib();
+  if (rest.ByteSizeLong() != 0) {
+    return InvalidArgumentError(
+        "solver: a composite's whole game takes only threads and memory_budget_mib (each part "
+        "says how it is solved in parts[i].solver)");
+  }
+  const Grid& grid = whole.grid;
+  std::vector<int> owner(static_cast<size_t>(grid.dims()), -1);
+  for (int i = 0; i < spec.parts_size(); ++i) {
+    const std::string field = StrCat("parts[", i, "]");
+    viab::v1::ProblemSpec part_spec = spec.parts(i);
+    if (part_spec.parts_size() > 0) {
+      return InvalidArgumentError(StrCat(field, ".parts: a part has no parts of its own"));
+    }
+    viab::v1::SolverOptions* o = part_spec.mutable_solver();
+    if (o->threads() == 0) o->set_threads(spec.solver().threads());
+    if (o->memory_budget_mib() == 0) o->set_memory_budget_mib(spec.solver().memory_budget_mib());
+    absl::StatusOr<Problem> part = BuildProblem(part_spec, registry);
+    if (!part.ok()) {
+      return absl::Status(part.status().code(), StrCat(field, ".", part.status().message()));
+    }
+    for (int j = 0; j < part->grid.dims(); ++j) {
+      const GridAxis& a = part->grid.axis(j);
+      const std::string af = StrCat(field, ".axes[", j, "]");
+      const int w = AxisIndex(grid, a.name);
+      if (w < 0) {
+        std::string names;
+        for (const GridAxis& b : grid.axes())
+          absl::StrAppend(&names, names.empty() ? "" : ", ", b.name);
+        return InvalidArgumentError(StrCat(af, ".name: '", a.name,
+                                           "' is not an axis of the whole game (model '",
+                                           whole.model_name, "': ", names, ")"));
+      }
+      const GridAxis& b = grid.axis(w);
+      if (a.unit != b.unit) {
+        return InvalidArgumentError(StrCat(af, ".unit: model '", part->model_name, "' measures ",
+                                           a.name, " in '", a.unit,
+                                           "', the whole game's model in '", b.unit, "'"));
+      }
+      if (a.boundary != b.boundary) {
+        return InvalidArgumentError(StrCat(af, ".boundary: ", BoundaryName(a.boundary),
+                                           ", the whole game's axis is ",
+                                           BoundaryName(b.boundary)));
+      }
+      const double slack = 1e-9 * (b.upper - b.lower);
+      if (a.lower < b.lower - slack || a.upper > b.upper + slack ||
+          (a.boundary == Boundary::kPeriodic && (a.lower != b.lower || a.upper != b.upper))) {
+        return InvalidArgumentError(
+            StrCat(af, ": [", a.lower, ", ", a.upper, "] ", a.unit,
+                   " is not inside the whole game's box [", b.lower, ", ", b.upper, "] on ", a.name,
+                   a.boundary == Boundary::kPeriodic ? " (a periodic axis: the same box)" : ""));
+      }
+      if (owner[w] >= 0) {
+        return InvalidArgumentError(StrCat(af, ".name: ", a.name, " is owned by parts[", owner[w],
+                                           "] already (each axis by one part at most)"));
+      }
+      owner[w] = i;
+    }
+    whole.parts.push_back(*std::move(part));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
@@ -494,6 +566,11 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   ASSIGN_OR_RETURN(SolverSettings settings, SettingsFromSpec(spec.solver(), p.model_constraint));
   p.settings = std::move(settings);
   const SolverSettings& s = p.settings;
+  if (spec.parts_size() > 0) {
+    RETURN_IF_ERROR(CheckDynamicsOnTheBox(p));
+    RETURN_IF_ERROR(BuildParts(spec, registry, p));
+    return p;
+  }
 
   const uint64_t need = MinimumSolverMemory(p);
   if (need > s.memory_budget_bytes) {

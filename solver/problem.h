@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -100,6 +101,9 @@ struct Problem {
   SolverSettings settings;
   viab::v1::ProblemSpec spec;  // as given, stored with the kernel
   Subdomain subdomain;
+  // A composite (spec.parts, solver/composite.h): each part's own problem, solved in turn;
+  // the fields above are then the whole game's, never solved themselves. Empty: one game.
+  std::vector<Problem> parts;
 };
 
 // Parses JSON through Protobuf's JSON mapping; unknown fields are errors.

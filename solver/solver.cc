@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
 #include "solver/acceleration.h"
+#include "solver/composite.h"
 #include "solver/scheme.h"
 
 namespace viab {
@@ -276,6 +277,17 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
 
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control,
                              const Kernel* resume) {
+  if (!problem.parts.empty()) {
+    absl::StatusOr<std::optional<Kernel>> k = SolveComposite(
+        problem, control, resume,
+        [](const Problem& part, const SolveControl& each) -> absl::StatusOr<std::optional<Kernel>> {
+          absl::StatusOr<Kernel> k = Solve(part, each);
+          if (!k.ok()) return k.status();
+          return std::optional<Kernel>(*std::move(k));
+        });
+    if (!k.ok()) return k.status();
+    return **std::move(k);
+  }
   const Clock::time_point start = Clock::now();
   if (resume != nullptr) {
     absl::Status s = CheckResumable(problem, *resume);

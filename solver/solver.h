@@ -31,6 +31,11 @@ struct Progress {
   double sweeps_per_second = 0;
   double eta_seconds = -1;    // -1: not known yet
   double fraction_done = -1;  // 0..1 where known
+  // A composite (solver/composite.h): the part being solved of `parts`, and its model; the
+  // figures above are that part's. parts 0: a single game.
+  uint32_t part = 0;
+  uint32_t parts = 0;
+  std::string part_model;
 };
 
 struct SolveControl {
@@ -48,7 +53,8 @@ struct SolveControl {
 Progress SweepProgress(const SolverSettings& set, const SolveStats& stats, uint64_t horizon_steps,
                        double setup_seconds, double sweep_seconds, uint64_t sweeps_done);
 
-// resume: a checkpoint of the same problem to continue from.
+// resume: a checkpoint of the same problem to continue from. A composite problem
+// (problem.parts) solves its parts in turn (SolveComposite) and takes no resume.
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control = {},
                              const Kernel* resume = nullptr);
 

@@ -66,6 +66,12 @@ double ClopperPearsonUpper(int64_t k, int64_t n, double level) {
 absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& model,
                                           const VerifyOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
+  // Its starts are drawn among the grid's nodes by value: a composite has no such grid.
+  if (kernel.composite != nullptr) {
+    return absl::UnimplementedError(
+        "verify: a composite kernel (parts) is not verified yet: verify each part's own "
+        "kernel, or fly it with Rollout");
+  }
   if (o.samples <= 0 || o.samples > 10'000'000) {
     return absl::InvalidArgumentError(
         absl::StrCat("samples: must be in [1, 10000000], got ", o.samples));

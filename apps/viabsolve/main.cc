@@ -22,11 +22,13 @@
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "apps/viabsolve/progress_bar.h"
 #include "base/axis_value.h"
 #include "base/file.h"
 #include "plot/plot.h"
 #include "sim/reduced/reduced_model.h"
+#include "solver/composite.h"
 #include "solver/discriminating_scheme.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
@@ -136,15 +138,35 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
                  s.residual, s.tolerance);
   }
   std::fprintf(out, "time       %.2f s wall (%.2f s setup)\n", s.wall_seconds, s.setup_seconds);
-  std::fprintf(out, "kernel     %lld nodes with V <= 0 = %.3f%% of the grid\n",
-               static_cast<long long>(s.kernel_nodes), 100 * s.kernel_fraction);
+  std::fprintf(out, "kernel     %lld nodes with V <= 0 = %.3f%% of the %s\n",
+               static_cast<long long>(s.kernel_nodes), 100 * s.kernel_fraction,
+               k.composite != nullptr ? "product of the parts' grids" : "grid");
   float vmin = 0, vmax = 0;
-  if (!k.values.empty()) {
-    auto [lo, hi] = std::minmax_element(k.values.begin(), k.values.end());
-    vmin = *lo;
-    vmax = *hi;
-  }
+  ValueRange(k, &vmin, &vmax);
   std::fprintf(out, "values     min %.4g, max %.4g\n", vmin, vmax);
+  if (k.composite != nullptr) {
+    std::fprintf(out, "parts      %zu, V the largest of their values\n", k.composite->parts.size());
+    for (size_t i = 0; i < k.composite->parts.size(); ++i) {
+      const Kernel& p = k.composite->parts[i].kernel;
+      std::string axes;
+      for (const GridAxis& a : p.grid.axes()) {
+        absl::StrAppend(&axes, axes.empty() ? "" : " x ",
+                        absl::StrFormat("%s [%g, %g] %d", a.name, a.lower, a.upper, a.nodes));
+      }
+      std::fprintf(out,
+                   "  [%zu] %s: model %s on %s = %lld nodes; %s, soundness %s, %.3f%% viable\n", i,
+                   p.name.empty() ? "-" : p.name.c_str(), p.model.c_str(), axes.c_str(),
+                   static_cast<long long>(p.grid.size()), AlgorithmName(p.stats.algorithm),
+                   SoundnessName(p.stats.soundness), 100 * p.stats.kernel_fraction);
+      if (!p.stats.soundness_note.empty()) {
+        std::fprintf(out, "       (%s)\n", p.stats.soundness_note.c_str());
+      }
+    }
+    const std::vector<std::string> unowned = UnownedAxes(k.grid, k.composite->parts);
+    if (!unowned.empty()) {
+      std::fprintf(out, "  unowned axes: %s\n", absl::StrJoin(unowned, ", ").c_str());
+    }
+  }
   PrintVerification(k, out);
 }
 
@@ -158,17 +180,35 @@ std::string InfoJson(const Kernel& k) {
                         "\"upper\": %.17g, \"nodes\": %d, \"boundary\": \"%s\"}",
                         a.name, a.unit, a.lower, a.upper, a.nodes, BoundaryName(a.boundary)));
   }
+  std::string parts;
+  if (k.composite != nullptr) {
+    for (const KernelPart& part : k.composite->parts) {
+      const Kernel& p = part.kernel;
+      std::string names;
+      for (const GridAxis& a : p.grid.axes()) {
+        absl::StrAppend(&names, names.empty() ? "" : ", ", "\"", a.name, "\"");
+      }
+      absl::StrAppend(
+          &parts, parts.empty() ? "" : ", ",
+          absl::StrFormat(
+              "{\"name\": \"%s\", \"model\": \"%s\", \"axes\": [%s], \"nodes\": %d, "
+              "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"kernel_fraction\": %.6f}",
+              p.name, p.model, names, p.grid.size(), AlgorithmName(p.stats.algorithm),
+              SoundnessName(p.stats.soundness), p.stats.kernel_fraction));
+    }
+    parts = absl::StrCat(", \"parts\": [", parts, "]");
+  }
   return absl::StrFormat(
       "{\"name\": \"%s\", \"model\": \"%s\", \"complete\": %s, \"nodes\": %d, \"axes\": [%s], "
       "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"bounds\": \"%s\", \"scheme\": \"%s\", "
       "\"time_step\": \"%s\", \"delta_min_s\": %.6g, \"delta_max_s\": %.6g, "
       "\"iterations\": %d, \"stop_reason\": \"%s\", \"residual\": %.6g, \"tolerance\": %.6g, "
-      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f}",
+      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f%s}",
       k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes,
       AlgorithmName(s.algorithm), SoundnessName(s.soundness), s.bounds, SchemeName(s.scheme),
       TimeStepName(s.time_step), s.delta_min, s.delta_max, s.iterations,
       StopReasonName(s.stop_reason), s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes,
-      s.kernel_fraction);
+      s.kernel_fraction, parts);
 }
 
 struct SolveFlags {

@@ -28,10 +28,13 @@ void ProgressBar::Update(const Progress& p) {
   last_ = now;
   drawn_ = true;
   const std::string eta = p.eta_seconds >= 0 ? FormatDuration(p.eta_seconds) : "?";
-  const std::string stats = absl::StrFormat(
-      "it %d  residual %.2e (tol %.0e)  kernel %.2f%%  %.1f it/s  elapsed %s  ETA %s", p.iteration,
-      p.residual, p.tolerance, 100 * p.kernel_fraction, p.sweeps_per_second,
-      FormatDuration(p.elapsed_seconds), eta);
+  const std::string part =
+      p.parts > 0 ? absl::StrFormat("part %d/%d %s  ", p.part + 1, p.parts, p.part_model) : "";
+  const std::string stats =
+      part + absl::StrFormat(
+                 "it %d  residual %.2e (tol %.0e)  kernel %.2f%%  %.1f it/s  elapsed %s  ETA %s",
+                 p.iteration, p.residual, p.tolerance, 100 * p.kernel_fraction, p.sweeps_per_second,
+                 FormatDuration(p.elapsed_seconds), eta);
   if (tty_) {
     constexpr int kWidth = 24;
     const double f = p.fraction_done >= 0 ? std::min(1.0, p.fraction_done) : 0;
@@ -52,18 +55,25 @@ void ProgressBar::Finish() {
 
 void ProgressLines::Update(const Progress& p) {
   const auto now = std::chrono::steady_clock::now();
-  if (written_ && now - last_ < std::chrono::milliseconds(250)) return;
+  if (written_ && p.part == part_ && now - last_ < std::chrono::milliseconds(250)) return;
   last_ = now;
   written_ = true;
-  std::fprintf(out_,
-               "progress iteration=%llu max_iterations=%llu residual=%.6g tolerance=%.6g "
-               "kernel_fraction=%.6g kernel_nodes=%lld elapsed_s=%.3f eta_s=%.3f "
-               "fraction_done=%.6g sweeps_per_s=%.4g\n",
-               static_cast<unsigned long long>(p.iteration),
-               static_cast<unsigned long long>(p.max_iterations), p.residual, p.tolerance,
-               p.kernel_fraction,
-               std::llround(p.kernel_fraction * static_cast<double>(grid_nodes_)),
-               p.elapsed_seconds, p.eta_seconds, p.fraction_done, p.sweeps_per_second);
+  part_ = p.part;
+  std::fprintf(
+      out_,
+      "progress iteration=%llu max_iterations=%llu residual=%.6g tolerance=%.6g "
+      "kernel_fraction=%.6g kernel_nodes=%lld elapsed_s=%.3f eta_s=%.3f "
+      "fraction_done=%.6g sweeps_per_s=%.4g%s\n",
+      static_cast<unsigned long long>(p.iteration),
+      static_cast<unsigned long long>(p.max_iterations), p.residual, p.tolerance, p.kernel_fraction,
+      std::llround(p.kernel_fraction * static_cast<double>(grid_nodes_)), p.elapsed_seconds,
+      p.eta_seconds, p.fraction_done, p.sweeps_per_second,
+      // A composite's part: the figures are that part's (kernel_nodes: its share
+      // of the whole grid's nodes).
+      p.parts > 0
+          ? absl::StrFormat(" part=%u parts=%u part_model=%s", p.part, p.parts, p.part_model)
+                .c_str()
+          : "");
   std::fflush(out_);
 }
 

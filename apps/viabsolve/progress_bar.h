@@ -46,6 +46,7 @@ class ProgressLines {
   std::FILE* out_;
   int64_t grid_nodes_;
   bool written_ = false;
+  uint32_t part_ = 0;  // a composite's part of the last line (its first line always goes out)
   std::chrono::steady_clock::time_point last_;
 };
 

@@ -113,9 +113,40 @@ BAND_RUNS = {
 }
 
 
+# The demo's node counts (examples/reduced_aircraft_demo.json): a composite's whole-game axes
+# only lay out slices, no solve runs on them.
+WHOLE_NODES = {"h": 16, "V_K": 16, "gamma_K": 10, "chi_K": 6, "alpha_K": 10, "mu_K": 10,
+               "delta_T": 8}
+
+
+def composite(title, parts):
+    """A composite spec (docs/solver.md, "Composite kernels"): the 7-state game on Table 1's box
+    with Table 2's commands (beta_K,c held at 0) and Table 3's wind, solved as `parts`."""
+    order = ["h", "V_K", "gamma_K", "chi_K", "alpha_K", "mu_K", "delta_T"]
+    axes = [{"name": s, "unit": BOX[s][0], "lower": BOX[s][1], "upper": BOX[s][2],
+             "nodes": WHOLE_NODES[s]} for s in order]
+    controls = [{"name": c, "unit": COMMANDS[c][0], "lower": COMMANDS[c][1],
+                 "upper": COMMANDS[c][2], "count": 2} for c in ("alpha_K_c",)]
+    controls += [{"name": "beta_K_c", "unit": "deg", "values": [0]}]
+    controls += [{"name": c, "unit": COMMANDS[c][0], "lower": COMMANDS[c][1],
+                  "upper": COMMANDS[c][2], "count": 2} for c in ("mu_K_c", "delta_T_c")]
+    wind = [{"name": w, "unit": "m/s", "lower": -3, "upper": 3, "count": 2}
+            for w in ("u_W", "v_W", "w_W")]
+    return {"name": title, "model": "reduced_aircraft", "axes": axes, "controls": controls,
+            "disturbances": wind, "parts": parts}
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     out = {}
+    # The INNER_adv bracket as one composite kernel file: the lateral and the longitudinal
+    # INNER at their coarse resolutions (each coupling range is the other game's box).
+    out["composite_inner_coarse.json"] = composite(
+        "reduced aircraft as lateral x longitudinal sub-games, INNER_adv, coarse",
+        [spec("lateral", "INNER", RESOLUTIONS["lateral"]["coarse"], COUPLING_COUNTS["lateral"],
+              "coarse"),
+         spec("longitudinal", "INNER", RESOLUTIONS["longitudinal"]["coarse"],
+              COUPLING_COUNTS["longitudinal"], "coarse")])
     for game, resolutions in RESOLUTIONS.items():
         for level, nodes in resolutions.items():
             for algorithm in ("INNER", "OUTER"):

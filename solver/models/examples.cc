@@ -8,12 +8,14 @@ absl::Status RegisterDoubleIntegrator(ModelRegistry& registry);
 absl::Status RegisterAir3d(ModelRegistry& registry);
 absl::Status RegisterLinearChain(ModelRegistry& registry);
 absl::Status RegisterLagIntegrator(ModelRegistry& registry);
+absl::Status RegisterCoupledIntegrators(ModelRegistry& registry);
 
 absl::Status RegisterExampleModels(ModelRegistry& registry) {
   RETURN_IF_ERROR(RegisterDoubleIntegrator(registry));
   RETURN_IF_ERROR(RegisterAir3d(registry));
   RETURN_IF_ERROR(RegisterLinearChain(registry));
-  return RegisterLagIntegrator(registry);
+  RETURN_IF_ERROR(RegisterLagIntegrator(registry));
+  return RegisterCoupledIntegrators(registry);
 }
 
 }  // namespace viab

@@ -3,6 +3,8 @@
 //   air3d              the pursuit-evasion game of Mitchell, Bayen & Tomlin (2005)
 //   linear_chain       an n-state (2..8) damped chain for benchmarks
 //   lag_integrator     x' = y + v, y' = k (u - y) (closed-form kernel; y is a declared lag)
+//   coupled_integrators two double integrators, the first pushed by c x2, and its two parts
+//                      coupled_integrators_1 and _2 (a composite's tests, solver/composite.h)
 #ifndef VIAB_SOLVER_MODELS_EXAMPLES_H_
 #define VIAB_SOLVER_MODELS_EXAMPLES_H_
 
@@ -10,8 +12,7 @@
 
 namespace viab {
 
-// Registers double_integrator, air3d, linear_chain and lag_integrator; the first Register error (a name
-// already taken) is returned.
+// Registers the models above; the first Register error (a name already taken) is returned.
 absl::Status RegisterExampleModels(ModelRegistry& registry);
 
 // The double integrator's kernel in closed form: with braking authority a - b > 0 the

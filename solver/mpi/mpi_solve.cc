@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "solver/composite.h"
 #include "solver/discriminating_scheme.h"
 #include "solver/scheme.h"
 #include "solver/sets.h"
@@ -217,6 +218,23 @@ Session::~Session() { MPI_Finalize(); }
 absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
                                                        const SolveControl& control,
                                                        const Kernel* resume) {
+  if (!problem.parts.empty()) {
+    // Each part over every rank in turn; rank 0's word on an interrupted part ends the
+    // composite on every rank alike (a rank alone would wait for the next part forever).
+    return SolveComposite(
+        problem, control, resume,
+        [](const Problem& part, const SolveControl& each) -> absl::StatusOr<std::optional<Kernel>> {
+          absl::StatusOr<std::optional<Kernel>> k = SolveDistributed(part, each, nullptr);
+          if (!k.ok()) return k;
+          int interrupted = k->has_value() && !(*k)->complete ? 1 : 0;
+          MPI_Bcast(&interrupted, 1, MPI_INT, 0, MPI_COMM_WORLD);
+          if (interrupted) {
+            return absl::CancelledError(
+                "interrupted: a composite is not checkpointed; solve it again");
+          }
+          return k;
+        });
+  }
   const Clock::time_point start = Clock::now();
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);

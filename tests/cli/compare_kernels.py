@@ -8,10 +8,17 @@ import h5py
 import numpy as np
 
 
+def values(f):
+    """V at every node: a composite's (parts/<i>/value, docs/kernel-format.md) one after another."""
+    if "parts" in f:
+        return np.concatenate([f["parts/%d/value" % i][()].astype(np.float64).ravel()
+                               for i in range(int(f["parts"].attrs["count"]))])
+    return f["value"][()].astype(np.float64)
+
+
 def main(a_path, b_path, max_diff):
     with h5py.File(a_path, "r") as a, h5py.File(b_path, "r") as b:
-        va = a["value"][()].astype(np.float64)
-        vb = b["value"][()].astype(np.float64)
+        va, vb = values(a), values(b)
         ia, ib = int(a["stats"].attrs["iterations"]), int(b["stats"].attrs["iterations"])
     assert va.shape == vb.shape, (va.shape, vb.shape)
     sign = int(np.count_nonzero((va <= 0) != (vb <= 0)))

@@ -70,6 +70,39 @@ check "value outside at (0.9, 0.9)" contains "$tmp/value2.out" "outside the kern
 "$bin" value "$tmp/di.h5" --at x=0 2>"$tmp/value.err"
 check "value names a missing axis" contains "$tmp/value.err" "axis 'y' \\[m/s\\] not given"
 
+# A composite (two INNER parts of coupled_integrators): parts solved in turn, progress lines
+# name the part, info lists the parts, V and slices over the whole game's axes.
+"$bin" "$src/examples/coupled_integrators_composite.json" -o "$tmp/ci.h5" --progress-format lines \
+  >"$tmp/ci.out" 2>"$tmp/ci.err"
+check "composite: solve exits 0" test $? -eq 0
+check "composite: progress names part 1" contains "$tmp/ci.out" "part=0 parts=2 part_model=coupled_integrators_1"
+check "composite: progress names part 2" contains "$tmp/ci.out" "part=1 parts=2 part_model=coupled_integrators_2"
+"$bin" info "$tmp/ci.h5" >"$tmp/ci_info.out"
+check "composite: info lists the parts" contains "$tmp/ci_info.out" "\[1\] second: model coupled_integrators_2 on x2"
+check "composite: inner" contains "$tmp/ci_info.out" "algorithm  inner, soundness inner"
+"$bin" info "$tmp/ci.h5" --json >"$tmp/ci_info.json"
+check "composite: info --json has the parts" /usr/bin/python3 -c "
+import json, sys; d = json.load(open('$tmp/ci_info.json'))
+sys.exit(0 if [p['model'] for p in d['parts']] == ['coupled_integrators_1', 'coupled_integrators_2'] else 1)"
+"$bin" value "$tmp/ci.h5" --at x1=0 --at y1=0 --at x2=0 --at y2=0 >"$tmp/ci_v.out"
+check "composite: the origin is inside" contains "$tmp/ci_v.out" "inside the kernel"
+"$bin" value "$tmp/ci.h5" --at x1=0 --at y1=0 --at x2=0.9 --at y2=0.9 >"$tmp/ci_v2.out"
+check "composite: one part outside is outside" contains "$tmp/ci_v2.out" "outside the kernel"
+"$bin" slice "$tmp/ci.h5" --x x1 --y x2 -o "$tmp/ci.png" >/dev/null
+check "composite: slice writes a PNG" test "$(head -c 4 "$tmp/ci.png" | tail -c 3)" = "PNG"
+/usr/bin/python3 - "$tmp/ci.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1]) as f:  # docs/kernel-format.md, "Composite kernels"
+    assert int(f.attrs["format_version"]) == 3 and "value" not in f
+    assert int(f["parts"].attrs["count"]) == 2
+    v = [f["parts/%d/value" % i][()] for i in range(2)]
+    fraction = np.mean(v[0] <= 0) * np.mean(v[1] <= 0)
+    assert abs(fraction - float(f["stats"].attrs["kernel_fraction"])) < 1e-9, fraction
+    assert f["parts/1/axes/names"][0].decode() == "x2"
+    assert f["stats"].attrs["soundness"].decode() == "inner"
+PY
+check "composite: h5py reads the layout" test $? -eq 0
+
 # SIGINT writes a checkpoint; --resume finishes; the kernel agrees with an uninterrupted run.
 cat >"$tmp/big.json" <<'JSON'
 {"model": "linear_chain", "parameters": {"states": 3},

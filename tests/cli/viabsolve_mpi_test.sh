@@ -67,6 +67,16 @@ for alg in OUTER INNER; do
       "$tmp/di_$alg.1.h5" "$tmp/di_$alg.$np.h5" 0
   done
 done
+# A composite (examples/coupled_integrators_composite.json: two INNER parts): the MPI driver
+# solves each part in turn, value for value as one process.
+"$bin" "$src/examples/coupled_integrators_composite.json" -o "$tmp/ci.1.h5" --threads 1 -q >/dev/null 2>&1
+check "composite: one process exits 0" test $? -eq 0
+mpi 2 "$bin" "$src/examples/coupled_integrators_composite.json" -o "$tmp/ci.2.h5" --threads 1 \
+  >"$tmp/ci.2.out" 2>&1
+check "composite: mpirun -np 2 exits 0" test $? -eq 0
+check "composite: 2 ranks list the parts" grep -q "parts      2, V the largest" "$tmp/ci.2.out"
+check "composite: 2 ranks, the same values" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+  "$tmp/ci.1.h5" "$tmp/ci.2.h5" 0
 # A PERIODIC axis 0 (the cut runs round a ring): a slab is cut NOT_VIABLE, but g must not
 # constrain the angle (issue 25, D4: INNER held 77.63 % in one process and 38.81 % on 2 ranks),
 # and the windows and INNER's emptiness certificate are the whole grid's, not a slab's (D5).

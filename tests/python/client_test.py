@@ -244,6 +244,33 @@ class PythonClient(unittest.TestCase):
         self.assertIn(b.u[0], (-1.0, -0.25, 0.25, 1.0))
         self.assertEqual(b.v, [0.0])
 
+    def test_composite_kernel(self):
+        """A composite spec (two sub-games, docs/solver.md): solved, its parts listed, V the
+        largest part value at a state's components, feedback over the whole game's controls."""
+        path = os.path.join(SOURCE, "examples", "coupled_integrators_composite.json")
+        job = self.client.submit_solve(path, name="composite")
+        last = list(self.client.watch_job(job.id))[-1]
+        self.assertEqual(viab.job_state_name(last.state), "SUCCEEDED", last.error)
+        info = self.client.get_kernel("composite")
+        self.assertEqual([p.model for p in info.parts],
+                         ["coupled_integrators_1", "coupled_integrators_2"])
+        self.assertEqual([a.name for a in info.parts[1].axes], ["x2", "y2"])
+        self.assertEqual(info.stats.soundness, "inner")
+        h5 = os.path.join(self.work, "composite.h5")
+        self.client.download("composite", h5)
+        with h5py.File(h5, "r") as f:
+            parts = [(f["parts/%d/axes/coordinates_0" % i][()],
+                      f["parts/%d/axes/coordinates_1" % i][()],
+                      f["parts/%d/value" % i][()]) for i in range(2)]
+        (x1, y1, v1), (x2, y2, v2) = parts
+        nodes = [(3, 40, 17, 60), (40, 40, 40, 40), (70, 10, 5, 77)]
+        got = self.client.value("composite", [[x1[a], y1[b], x2[c], y2[d]] for a, b, c, d in nodes])
+        for (a, b, c, d), v in zip(nodes, got):
+            self.assertAlmostEqual(v, max(v1[a, b], v2[c, d]), delta=1e-6)
+        [fb] = self.client.feedback("composite", [viab.FeedbackQuery([0, 0, 0, 0], tau=0.05)])
+        self.assertEqual(len(fb.u), 2)
+        self.assertLessEqual(fb.value, 0)
+
     def test_feedback_policies(self):
         look = viab.FeedbackPolicy("lookahead", lookahead_s=0.5, screen_tolerance=0.05,
                                    tie_tolerance=0.003)

@@ -15,6 +15,7 @@
 #include "client/viab_client.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "solver/composite.h"
 #include "solver/feedback.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
@@ -631,6 +632,75 @@ TEST_F(ServerApi, ServesInnersCertifiedStrategy) {
   }
   EXPECT_GE(inside, 3);
   std::filesystem::remove(*store_ + "/inner.h5");
+}
+
+// A composite spec solved by the server (its parts in turn), then served: GetKernel lists the
+// parts, Value, Feedback and GetSlice answer what the solver answers on the file, CERTIFIED is
+// refused, Download gives the file.
+TEST_F(ServerApi, SolvesAndServesACompositeKernel) {
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(testing::ReadFile(
+      std::string(VIAB_SOURCE_DIR) + "/examples/coupled_integrators_composite.json"));
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  absl::StatusOr<v1::Job> job = SolveAndWait(*client_, *spec, "composite");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_EQ(job->state(), v1::SUCCEEDED) << job->error();
+  absl::StatusOr<Kernel> local = ReadKernel(*store_ + "/composite.h5");
+  ASSERT_TRUE(local.ok()) << local.status();
+  ASSERT_NE(local->composite, nullptr);
+  absl::StatusOr<v1::KernelInfo> info = client_->GetKernel("composite");
+  ASSERT_TRUE(info.ok()) << info.status();
+  ASSERT_EQ(info->parts_size(), 2);
+  EXPECT_EQ(info->parts(0).model(), "coupled_integrators_1");
+  EXPECT_EQ(info->parts(1).axes(0).name(), "x2");
+  EXPECT_EQ(info->parts(1).nodes(), 81u * 81u);
+  EXPECT_EQ(info->parts(1).stats().soundness(), "inner");
+  EXPECT_EQ(info->stats().soundness(), "inner");
+  EXPECT_DOUBLE_EQ(info->parts(0).stats().kernel_fraction(),
+                   local->composite->parts[0].kernel.stats.kernel_fraction);
+  EXPECT_EQ(info->axes_size(), 4);
+
+  auto model = viab::testing::ExampleModels().Create(local->model, local->parameters);
+  ASSERT_TRUE(model.ok());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> d(-1.1, 1.1);
+  std::vector<std::vector<double>> states;
+  std::vector<FeedbackQuery> queries;
+  for (int i = 0; i < 40; ++i) {
+    states.push_back({d(rng) * 0.6, d(rng) * 0.6, d(rng), d(rng)});
+    queries.push_back({states.back(), 0.05, {}, {}});
+  }
+  auto values = client_->Value("composite", states);
+  ASSERT_TRUE(values.ok()) << values.status();
+  auto answers = client_->Feedback("composite", queries);
+  ASSERT_TRUE(answers.ok()) << answers.status();
+  int inside = 0;
+  for (size_t i = 0; i < states.size(); ++i) {
+    EXPECT_DOUBLE_EQ((*values)[i], local->Value(states[i]));
+    inside += (*values)[i] <= 0;
+    auto r = ComputeFeedback(*local, **model, states[i], 0.05);
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ((*answers)[i].u.size(), 2u);  // the whole game's u1, u2
+    EXPECT_EQ((*answers)[i].u, r->u);
+    EXPECT_EQ((*answers)[i].v, r->v);
+    EXPECT_DOUBLE_EQ((*answers)[i].minmax, r->minmax);
+  }
+  EXPECT_GT(inside, 0);
+  v1::FeedbackPolicy certified;
+  certified.set_rule(v1::CERTIFIED);
+  auto refused = client_->Feedback("composite", {{states[0], 0.05, {}, {}, certified}});
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition) << refused.status();
+  absl::StatusOr<v1::SliceResponse> slice = client_->GetSlice("composite", "x1", "x2", {});
+  ASSERT_TRUE(slice.ok()) << slice.status();
+  ASSERT_EQ(slice->x_size(), 21);
+  for (int iy = 0; iy < slice->y_size(); iy += 5) {
+    for (int ix = 0; ix < slice->x_size(); ix += 5) {
+      std::vector<double> x(slice->fixed().begin(), slice->fixed().end());
+      x[0] = slice->x(ix);
+      x[2] = slice->y(iy);
+      EXPECT_DOUBLE_EQ(slice->values(iy * slice->x_size() + ix), local->Value(x));
+    }
+  }
+  std::filesystem::remove(*store_ + "/composite.h5");
 }
 
 // A verified kernel file carries its figures to GetKernel.

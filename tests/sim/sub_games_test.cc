@@ -10,6 +10,8 @@
 
 #include "base/file.h"
 #include "gtest/gtest.h"
+#include "solver/composite.h"
+#include "solver/feedback.h"
 #include "solver/problem.h"
 #include "solver/solver.h"
 #include "tests/sim/aircraft_test_kernel.h"
@@ -218,11 +220,86 @@ TEST(SubGamesTest, ShippedSpecsBuild) {
     ASSERT_TRUE(spec.ok()) << path << ": " << spec.status();
     absl::StatusOr<Problem> problem = BuildProblem(*spec, sim::Registry());
     ASSERT_TRUE(problem.ok()) << path << ": " << problem.status();
-    const auto* game = dynamic_cast<const ReducedSubGame*>(problem->model.get());
-    ASSERT_NE(game, nullptr) << path;
-    EXPECT_EQ(game->cooperative(), problem->settings.algorithm == AlgorithmKind::kOuter) << path;
+    // A composite (its whole game the 7-state model) is checked part by part.
+    std::vector<const Problem*> games = {&*problem};
+    if (!problem->parts.empty()) {
+      EXPECT_EQ(problem->model_name, "reduced_aircraft") << path;
+      games.clear();
+      for (const Problem& part : problem->parts) games.push_back(&part);
+    }
+    for (const Problem* p : games) {
+      const auto* game = dynamic_cast<const ReducedSubGame*>(p->model.get());
+      ASSERT_NE(game, nullptr) << path;
+      EXPECT_EQ(game->cooperative(), p->settings.algorithm == AlgorithmKind::kOuter) << path;
+    }
   }
   EXPECT_GE(specs, 12);
+}
+
+// The lateral and longitudinal sub-games as one composite kernel of the 7-state game (its
+// spec is the shipped composite's at tiny grids): solved, labelled, V the largest part value,
+// and Feedback over the 7-state model's joint candidates.
+TEST(SubGamesTest, CompositeOfTheLateralAndLongitudinalGames) {
+  absl::StatusOr<std::string> json =
+      base::ReadFile(std::string(VIAB_EXAMPLES_DIR) + "/decomposed/composite_inner_coarse.json");
+  ASSERT_TRUE(json.ok()) << json.status();
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(*json);
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  ASSERT_EQ(spec->parts_size(), 2);
+  const int nodes[2][5] = {{24, 24}, {5, 5, 5, 5, 4}};
+  for (int p = 0; p < 2; ++p) {
+    for (int i = 0; i < spec->parts(p).axes_size(); ++i) {
+      spec->mutable_parts(p)->mutable_axes(i)->set_nodes(nodes[p][i]);
+    }
+  }
+  absl::StatusOr<Problem> problem = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(problem.ok()) << problem.status();
+  absl::StatusOr<Kernel> k = Solve(*problem);
+  ASSERT_TRUE(k.ok()) << k.status();
+  ASSERT_NE(k->composite, nullptr);
+  const std::vector<KernelPart>& parts = k->composite->parts;
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].axes, (std::vector<int>{3, 5}));  // chi_K, mu_K
+  EXPECT_EQ(parts[1].axes, (std::vector<int>{0, 1, 2, 4, 6}));
+  // Both parts INNER with each coupling range the other game's box (Table 1's): inner.
+  EXPECT_EQ(k->stats.soundness, Soundness::kInner) << k->stats.soundness_note;
+  std::mt19937 rng(3);
+  for (int sample = 0; sample < 300; ++sample) {
+    std::vector<double> x(7);
+    for (int i = 0; i < 7; ++i)
+      x[i] = k->grid.axis(i).lower +
+             Uniform(rng, -0.1, 1.1) * (k->grid.axis(i).upper - k->grid.axis(i).lower);
+    const double lateral = parts[0].kernel.Value({x[3], x[5]});
+    const double longitudinal = parts[1].kernel.Value({x[0], x[1], x[2], x[4], x[6]});
+    ASSERT_EQ(k->Value(x), std::max(lateral, longitudinal)) << sample;
+  }
+  absl::StatusOr<std::unique_ptr<Dynamics>> model = sim::Registry().Create(k->model, k->parameters);
+  ASSERT_TRUE(model.ok()) << model.status();
+  std::vector<double> trim(7);
+  for (int i = 0; i < 7; ++i) trim[i] = 0.5 * (k->grid.axis(i).lower + k->grid.axis(i).upper);
+  absl::StatusOr<FeedbackResult> f = ComputeFeedback(*k, **model, trim, 0.2);
+  ASSERT_TRUE(f.ok()) << f.status();
+  EXPECT_EQ(f->u.size(), 4u);  // alpha_K,c, beta_K,c, mu_K,c, delta_T,c: the whole game's
+  EXPECT_EQ(f->v.size(), 3u);
+  EXPECT_EQ(f->value, k->Value(trim));
+
+  // The cooperative (OUTER) parts carry no claim today, so neither does their composite.
+  for (int p = 0; p < 2; ++p) {
+    v1::ProblemSpec* part = spec->mutable_parts(p);
+    (*part->mutable_parameters())["cooperative"] = 1;
+    part->mutable_solver()->set_algorithm(v1::OUTER);
+    // The coupling states become the pilot's (after its own commands).
+    for (int i = 3; i < part->disturbances_size(); ++i)
+      *part->add_controls() = part->disturbances(i);
+    while (part->disturbances_size() > 3) part->mutable_disturbances()->RemoveLast();
+  }
+  problem = BuildProblem(*spec, sim::Registry());
+  ASSERT_TRUE(problem.ok()) << problem.status();
+  k = Solve(*problem);
+  ASSERT_TRUE(k.ok()) << k.status();
+  EXPECT_EQ(k->stats.soundness, Soundness::kNone);
+  EXPECT_NE(k->stats.soundness_note.find("parts[0] none, parts[1] none"), std::string::npos)
+      << k->stats.soundness_note;
 }
 
 }  // namespace

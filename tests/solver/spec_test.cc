@@ -175,7 +175,7 @@ TEST(ModelRegistryTest, ADuplicateNameIsRefused) {
   const absl::Status taken = registry.Register(std::move(impostor));
   EXPECT_EQ(taken.code(), absl::StatusCode::kAlreadyExists);
   EXPECT_NE(registry.Find("air3d")->description, "another game under a taken name");
-  EXPECT_EQ(registry.Names().size(), 4u);
+  EXPECT_EQ(registry.Names().size(), 7u);
   EXPECT_EQ(registry.Register({"", "nameless", nullptr}).code(),
             absl::StatusCode::kInvalidArgument);
   // A registry knows only what was registered into it.

@@ -1,0 +1,297 @@
+#include "solver/composite.h"
+
+#include <algorithm>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "solver/slice.h"
+
+namespace viab {
+namespace {
+
+using absl::StrCat;
+
+// The part owning whole-game axis w, or -1.
+int Owner(const std::vector<KernelPart>& parts, int w) {
+  for (size_t p = 0; p < parts.size(); ++p) {
+    for (int a : parts[p].axes) {
+      if (a == w) return static_cast<int>(p);
+    }
+  }
+  return -1;
+}
+
+int Find(const std::vector<Variable>& vars, const std::string& name) {
+  for (size_t i = 0; i < vars.size(); ++i) {
+    if (vars[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// [lo, hi] contains [a, b] up to rounding of the unit conversions.
+bool Covers(double lo, double hi, double a, double b) {
+  const double slack = 1e-9 * std::max({1.0, std::abs(a), std::abs(b)});
+  return lo <= a + slack && hi >= b - slack;
+}
+
+std::string Range(double lo, double hi) { return StrCat("[", lo, ", ", hi, "]"); }
+
+// Why the parts' coupling and inputs do not back the bracket `inner` (true) or outer; "" if
+// they do. A coupling input is a part's control or disturbance named after a whole-game state.
+std::string CouplingGap(const Kernel& whole, const std::vector<KernelPart>& parts, bool inner) {
+  const Grid& g = whole.grid;
+  if (inner) {
+    std::vector<std::string> unowned = UnownedAxes(g, parts);
+    if (!unowned.empty()) {
+      return StrCat("no part keeps ", absl::StrJoin(unowned, ", "),
+                    " in its box (an inner kernel needs every axis owned)");
+    }
+  }
+  for (size_t p = 0; p < parts.size(); ++p) {
+    const Kernel& k = parts[p].kernel;
+    const std::string who = StrCat("parts[", p, "] (", k.model, ")");
+    // The coupling inputs: the adversary's for inner, the pilot's for outer.
+    const std::vector<Variable>& wrong = inner ? k.control_variables : k.disturbance_variables;
+    for (const Variable& v : wrong) {
+      if (AxisIndex(g, v.name) >= 0) {
+        return StrCat(
+            who, " takes the state ", v.name, " as a ",
+            inner ? "control (cooperative coupling)" : "disturbance (adversarial coupling)",
+            ": not ", inner ? "an inner" : "an outer", " bracket");
+      }
+    }
+    const std::vector<Variable>& coupled = inner ? k.disturbance_variables : k.control_variables;
+    const CandidateSet& set = inner ? k.disturbances : k.controls;
+    for (size_t c = 0; c < coupled.size(); ++c) {
+      const int w = AxisIndex(g, coupled[c].name);
+      if (w < 0) continue;
+      const int q = Owner(parts, w);
+      if (q == static_cast<int>(p)) {
+        return StrCat(who, " takes its own state ", coupled[c].name, " as a coupling input");
+      }
+      const GridAxis& box =
+          q >= 0 ? parts[q].kernel.grid.axis(AxisIndex(parts[q].kernel.grid, coupled[c].name))
+                 : g.axis(w);
+      const double lo = set.lower(static_cast<int>(c)), hi = set.upper(static_cast<int>(c));
+      if (!Covers(lo, hi, box.lower, box.upper)) {
+        return StrCat(who, "'s coupling range for ", coupled[c].name, ", ", Range(lo, hi), " ",
+                      coupled[c].unit, ", does not contain ",
+                      q >= 0 ? StrCat("parts[", q, "]'s box ") : "the whole game's box ",
+                      Range(box.lower, box.upper));
+      }
+    }
+    // The game's own inputs: a part's adversary at least the whole's for inner, at most for
+    // outer; a part's pilot at least the whole's for outer.
+    for (auto [vars, set, mine, label] :
+         {std::tuple{&whole.disturbance_variables, &whole.disturbances, true, "disturbance"},
+          std::tuple{&whole.control_variables, &whole.controls, false, "control"}}) {
+      if (inner && !mine) continue;
+      const std::vector<Variable>& part_vars = mine ? k.disturbance_variables : k.control_variables;
+      const CandidateSet& part_set = mine ? k.disturbances : k.controls;
+      for (size_t j = 0; j < vars->size(); ++j) {
+        const int c = Find(part_vars, (*vars)[j].name);
+        if (c < 0) continue;
+        const double lo = part_set.lower(c), hi = part_set.upper(c);
+        const double wl = set->lower(static_cast<int>(j)), wh = set->upper(static_cast<int>(j));
+        const bool ok = inner || !mine ? Covers(lo, hi, wl, wh) : Covers(wl, wh, lo, hi);
+        if (!ok) {
+          return StrCat(who, "'s ", label, " ", (*vars)[j].name, " ranges over ", Range(lo, hi),
+                        ", the whole game's over ", Range(wl, wh), " (",
+                        inner || !mine ? "it must cover it" : "it must lie inside it", ")");
+        }
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+double CompositeValue(const CompositeParts& composite, absl::Span<const double> x) {
+  double v = -std::numeric_limits<double>::infinity();
+  double y[kMaxStates];
+  for (const KernelPart& part : composite.parts) {
+    const size_t n = part.axes.size();
+    for (size_t j = 0; j < n; ++j) y[j] = x[part.axes[j]];
+    v = std::max(v, part.kernel.Value(absl::MakeConstSpan(y, n)));
+  }
+  return v;
+}
+
+void ValueRange(const Kernel& kernel, float* lo, float* hi) {
+  *lo = 0;
+  *hi = 0;
+  if (kernel.composite != nullptr) {
+    bool first = true;
+    for (const KernelPart& part : kernel.composite->parts) {
+      float a = 0, b = 0;
+      ValueRange(part.kernel, &a, &b);
+      *lo = first ? a : std::max(*lo, a);
+      *hi = first ? b : std::max(*hi, b);
+      first = false;
+    }
+    return;
+  }
+  if (kernel.values.empty()) return;
+  auto [a, b] = std::minmax_element(kernel.values.begin(), kernel.values.end());
+  *lo = *a;
+  *hi = *b;
+}
+
+absl::StatusOr<std::vector<int>> PartAxes(const Grid& whole, const Grid& part) {
+  std::vector<int> out;
+  for (int j = 0; j < part.dims(); ++j) {
+    const int w = AxisIndex(whole, part.axis(j).name);
+    if (w < 0) {
+      return absl::InvalidArgumentError(
+          StrCat("part axis ", j, " '", part.axis(j).name, "' is not an axis of the whole game"));
+    }
+    out.push_back(w);
+  }
+  return out;
+}
+
+std::vector<std::string> UnownedAxes(const Grid& whole, const std::vector<KernelPart>& parts) {
+  std::vector<std::string> out;
+  for (int w = 0; w < whole.dims(); ++w) {
+    if (Owner(parts, w) < 0) out.push_back(whole.axis(w).name);
+  }
+  return out;
+}
+
+CompositeLabel LabelComposite(const Kernel& whole, const std::vector<KernelPart>& parts) {
+  CompositeLabel label;
+  if (parts.empty()) {
+    label.note = "a composite without parts";
+    return label;
+  }
+  bool all_inner = true, all_outer = true;
+  for (const KernelPart& p : parts) {
+    all_inner = all_inner && p.kernel.stats.soundness == Soundness::kInner;
+    all_outer = all_outer && p.kernel.stats.soundness == Soundness::kOuter;
+  }
+  if (!all_inner && !all_outer) {
+    std::vector<std::string> each;
+    for (size_t p = 0; p < parts.size(); ++p) {
+      each.push_back(StrCat("parts[", p, "] ", SoundnessName(parts[p].kernel.stats.soundness)));
+    }
+    label.note =
+        StrCat("the parts' classes differ or none carries a claim (", absl::StrJoin(each, ", "),
+               "): the product is inner only if every part is, outer only if every part is");
+    return label;
+  }
+  label.note = CouplingGap(whole, parts, all_inner);
+  if (label.note.empty()) label.soundness = all_inner ? Soundness::kInner : Soundness::kOuter;
+  return label;
+}
+
+absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<Kernel> kernels) {
+  if (kernels.size() != problem.parts.size()) {
+    return absl::InternalError(
+        StrCat("composite: ", kernels.size(), " kernels for ", problem.parts.size(), " parts"));
+  }
+  Kernel k = KernelFromValues(problem, {}, SolveStats{}, true);
+  auto composite = std::make_shared<CompositeParts>();
+  SolveStats& s = k.stats;
+  s.kernel_fraction = 1;
+  std::vector<std::string> about;
+  for (size_t i = 0; i < kernels.size(); ++i) {
+    absl::StatusOr<std::vector<int>> axes = PartAxes(problem.grid, kernels[i].grid);
+    if (!axes.ok()) return absl::InternalError(StrCat("parts[", i, "]: ", axes.status().message()));
+    const SolveStats& p = kernels[i].stats;
+    k.complete = k.complete && kernels[i].complete;
+    if (i == 0) {
+      s.algorithm = p.algorithm;
+      s.scheme = p.scheme;
+      s.time_step = p.time_step;
+      s.bounds = p.bounds;
+      s.delta_min = p.delta_min;
+      s.delta_max = p.delta_max;
+    } else {
+      if (p.algorithm != s.algorithm) s.algorithm = AlgorithmKind::kUpwind;
+      if (p.bounds != s.bounds) s.bounds = "";
+      s.delta_min = std::min(s.delta_min, p.delta_min);
+      s.delta_max = std::max(s.delta_max, p.delta_max);
+    }
+    s.threads = std::max(s.threads, p.threads);
+    s.iterations += p.iterations;
+    s.setup_seconds += p.setup_seconds;
+    s.wall_seconds += p.wall_seconds;
+    s.residual = std::max(s.residual, p.residual);
+    s.tolerance = std::max(s.tolerance, p.tolerance);
+    s.kernel_fraction *= p.kernel_fraction;
+    std::vector<std::string> names;
+    for (const GridAxis& a : kernels[i].grid.axes()) names.push_back(a.name);
+    about.push_back(StrCat("part ", i, " ", kernels[i].model, " (", absl::StrJoin(names, ", "),
+                           "; ", AlgorithmName(p.algorithm), ", ", SoundnessName(p.soundness), ", ",
+                           kernels[i].grid.size(), " nodes, ", 100 * p.kernel_fraction,
+                           " % viable)"));
+    composite->parts.push_back({std::move(kernels[i]), *std::move(axes)});
+  }
+  // Each part stops for its own reason; the composite is as finished as its least one.
+  s.stop_reason = StopReason::kFixedPoint;
+  for (const KernelPart& part : composite->parts) {
+    const StopReason r = part.kernel.stats.stop_reason;
+    if (r != StopReason::kFixedPoint) s.stop_reason = r;
+  }
+  const std::vector<std::string> unowned = UnownedAxes(problem.grid, composite->parts);
+  s.description =
+      StrCat("composite of ", composite->parts.size(),
+             " parts, V the largest of their values: ", absl::StrJoin(about, "; "),
+             unowned.empty() ? "" : StrCat("; unowned axes: ", absl::StrJoin(unowned, ", ")));
+  const CompositeLabel label = LabelComposite(k, composite->parts);
+  s.soundness = label.soundness;
+  s.soundness_note = label.note;
+  // The viable nodes of the product of the parts' grids.
+  double product = 1;
+  for (const KernelPart& part : composite->parts) product *= part.kernel.stats.kernel_nodes;
+  s.kernel_nodes = static_cast<int64_t>(std::min(product, 9e18));
+  k.composite = std::move(composite);
+  return k;
+}
+
+absl::StatusOr<std::optional<Kernel>> SolveComposite(const Problem& problem,
+                                                     const SolveControl& control,
+                                                     const Kernel* resume,
+                                                     const SolvePartFn& solve_part) {
+  if (resume != nullptr) {
+    return absl::InvalidArgumentError(
+        "resume: a composite spec is solved part by part and takes no checkpoint (solve it "
+        "without resume)");
+  }
+  std::vector<Kernel> kernels;
+  const uint32_t count = static_cast<uint32_t>(problem.parts.size());
+  for (uint32_t i = 0; i < count; ++i) {
+    const Problem& part = problem.parts[i];
+    SolveControl each;
+    each.stop = control.stop;
+    if (control.on_progress) {
+      each.on_progress = [&control, i, count, &part](const Progress& p) {
+        Progress tagged = p;
+        tagged.part = i;
+        tagged.parts = count;
+        tagged.part_model = part.model_name;
+        control.on_progress(tagged);
+      };
+    }
+    absl::StatusOr<std::optional<Kernel>> k = solve_part(part, each);
+    if (!k.ok()) {
+      return absl::Status(k.status().code(),
+                          StrCat("parts[", i, "] (", part.model_name, "): ", k.status().message()));
+    }
+    if (!k->has_value()) continue;  // not the root
+    if (!(*k)->complete) {
+      return absl::CancelledError(StrCat("interrupted while solving parts[", i, "] (",
+                                         part.model_name, ") of ", count,
+                                         ": a composite is not checkpointed; solve it again"));
+    }
+    kernels.push_back(**std::move(k));
+  }
+  if (kernels.empty()) return std::optional<Kernel>();
+  absl::StatusOr<Kernel> made = MakeCompositeKernel(problem, std::move(kernels));
+  if (!made.ok()) return made.status();
+  return std::optional<Kernel>(*std::move(made));
+}
+
+}  // namespace viab

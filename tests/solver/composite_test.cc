@@ -1,0 +1,338 @@
+// The composite kernel (solver/composite.h) on coupled_integrators split into its two parts:
+// the spec's checks, a real solve of both parts, V = the largest part value, the HDF5 round
+// trip, the soundness label, Feedback over the whole game and slices.
+#include "solver/composite.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_replace.h"
+#include "gtest/gtest.h"
+#include "solver/feedback.h"
+#include "solver/kernel_io.h"
+#include "solver/slice.h"
+#include "solver/solver.h"
+#include "tests/solver/test_specs.h"
+
+namespace viab {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ExampleModels;
+using testing::MustBuild;
+
+// One part's spec (INNER by default): coupled_integrators_1 takes x2 in [lo, hi].
+std::string PartJson(int part, int nodes, const std::string& algorithm, double x2_lo = -1,
+                     double x2_hi = 1) {
+  const std::string coupling =
+      part == 1 ? absl::StrFormat(R"(, {"name": "x2", "lower": %g, "upper": %g, "count": 3})",
+                                  x2_lo, x2_hi)
+                : "";
+  return absl::StrFormat(R"({
+      "name": "part %d", "model": "coupled_integrators_%d",
+      "axes": [{"name": "x%d", "lower": -1, "upper": 1, "nodes": %d},
+               {"name": "y%d", "lower": -1, "upper": 1, "nodes": %d}],
+      "controls": [{"name": "u%d", "lower": -1, "upper": 1, "count": 11}],
+      "disturbances": [{"name": "v%d", "lower": %g, "upper": %g, "count": 2}%s],
+      "solver": {"algorithm": "%s"}})",
+                         part, part, part, nodes, part, nodes, part, part, part == 1 ? -0.3 : -0.5,
+                         part == 1 ? 0.3 : 0.5, coupling, algorithm);
+}
+
+// The whole game with `parts` (JSON items).
+std::string CompositeJson(const std::string& parts, const std::string& extra = "") {
+  return absl::StrFormat(R"({
+    "name": "coupled integrators, composite", "model": "coupled_integrators",
+    "axes": [{"name": "x1", "lower": -1, "upper": 1, "nodes": 11},
+             {"name": "y1", "lower": -1, "upper": 1, "nodes": 11},
+             {"name": "x2", "lower": -1, "upper": 1, "nodes": 11},
+             {"name": "y2", "lower": -1, "upper": 1, "nodes": 11}],
+    "controls": [{"name": "u1", "lower": -1, "upper": 1, "count": 3},
+                 {"name": "u2", "lower": -1, "upper": 1, "count": 3}],
+    "disturbances": [{"name": "v1", "lower": -0.3, "upper": 0.3, "count": 2},
+                     {"name": "v2", "lower": -0.5, "upper": 0.5, "count": 2}],
+    "parts": [%s] %s})",
+                         parts, extra);
+}
+
+std::string InnerPair(int nodes = 81) {
+  return PartJson(1, nodes, "INNER") + ", " + PartJson(2, nodes, "INNER");
+}
+
+absl::Status BuildError(const std::string& json) {
+  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(json);
+  if (!spec.ok()) return spec.status();
+  return BuildProblem(*spec, ExampleModels()).status();
+}
+
+Kernel MustSolve(const Problem& p) {
+  absl::StatusOr<Kernel> k = Solve(p);
+  EXPECT_TRUE(k.ok()) << k.status();
+  return *std::move(k);
+}
+
+// The composite of the inner pair, solved once for the tests of this file.
+const Kernel& InnerComposite() {
+  static const Kernel* k = new Kernel(MustSolve(MustBuild(CompositeJson(InnerPair()))));
+  return *k;
+}
+
+std::vector<double> RandomState(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> any(-1.2, 1.2);  // outside the box too
+  return {any(rng), any(rng), any(rng), any(rng)};
+}
+
+TEST(CompositeSpecTest, ErrorsNameTheField) {
+  auto error = [](const std::string& json) { return std::string(BuildError(json).message()); };
+  // A part's axis the whole game lacks (coupled_integrators_1's x1 in a whole game of x2 only
+  // cannot be built here: the whole model is fixed, so rename through the model instead).
+  EXPECT_NE(error(CompositeJson(absl::StrReplaceAll(InnerPair(),
+                                                    {{"coupled_integrators_2", "double_integrator"},
+                                                     {"\"x2\", \"lower\": -1, \"upper\": 1, "
+                                                      "\"nodes\": 81",
+                                                      "\"x\", \"lower\": -1, \"upper\": 1, "
+                                                      "\"nodes\": 81"},
+                                                     {"\"y2\"", "\"y\""},
+                                                     {"\"u2\"", "\"u\""},
+                                                     {"\"v2\"", "\"v\""}})))
+                .find("parts[1].axes[0].name: 'x' is not an axis of the whole game"),
+            std::string::npos);
+  // A part's box beyond the whole one.
+  EXPECT_NE(error(CompositeJson(absl::StrReplaceAll(
+                      InnerPair(), {{R"("x2", "lower": -1, "upper": 1, "nodes")",
+                                     R"("x2", "lower": -1, "upper": 1.5, "nodes")"}})))
+                .find("parts[1].axes[0]: [-1, 1.5] m is not inside the whole game's box [-1, 1]"),
+            std::string::npos);
+  // An axis owned twice.
+  EXPECT_NE(error(CompositeJson(InnerPair() + ", " + PartJson(2, 21, "INNER")))
+                .find("parts[2].axes[0].name: x2 is owned by parts[1] already"),
+            std::string::npos);
+  // The whole game's solver says nothing about how the parts are solved.
+  EXPECT_NE(error(CompositeJson(InnerPair(), R"(, "solver": {"algorithm": "INNER"})"))
+                .find("solver: a composite's whole game takes only threads and memory_budget_mib"),
+            std::string::npos);
+  // A part with parts, and a part's own error prefixed by its index.
+  EXPECT_NE(error(CompositeJson(absl::StrReplaceAll(
+                      InnerPair(),
+                      {{R"("solver": {"algorithm": "INNER"}})",
+                        R"("solver": {"algorithm": "INNER"}, "parts": [{"model": "x"}]})"}})))
+                .find("parts[0].parts: a part has no parts of its own"),
+            std::string::npos);
+  EXPECT_NE(
+      error(CompositeJson(absl::StrReplaceAll(
+                InnerPair(), {{R"("name": "u1", "lower": -1)", R"("name": "u1", "lower": 2)"}})))
+          .find("parts[0].controls"),
+      std::string::npos);
+  // The threads pass down to the parts.
+  Problem p = MustBuild(CompositeJson(InnerPair(), R"(, "solver": {"threads": 1})"));
+  ASSERT_EQ(p.parts.size(), 2u);
+  EXPECT_EQ(p.parts[1].settings.threads, 1);
+  EXPECT_EQ(p.parts[1].model_name, "coupled_integrators_2");
+}
+
+TEST(CompositeTest, ValueIsTheLargestPartValue) {
+  const Kernel& k = InnerComposite();
+  ASSERT_NE(k.composite, nullptr);
+  ASSERT_EQ(k.composite->parts.size(), 2u);
+  EXPECT_TRUE(k.values.empty());
+  EXPECT_EQ(k.model, "coupled_integrators");
+  EXPECT_EQ(k.grid.dims(), 4);
+  // Each part solved alone from its own spec gives the same kernel.
+  const Kernel a = MustSolve(MustBuild(PartJson(1, 81, "INNER")));
+  const Kernel b = MustSolve(MustBuild(PartJson(2, 81, "INNER")));
+  EXPECT_EQ(k.composite->parts[0].kernel.values, a.values);
+  EXPECT_EQ(k.composite->parts[1].kernel.values, b.values);
+  EXPECT_EQ(k.composite->parts[1].axes, (std::vector<int>{2, 3}));
+  std::mt19937_64 rng(7);
+  int inside = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const std::vector<double> x = RandomState(rng);
+    const double va = a.Value({x[0], x[1]}), vb = b.Value({x[2], x[3]});
+    ASSERT_EQ(k.Value(x), std::max(va, vb)) << i;
+    inside += k.Value(x) <= 0;
+  }
+  EXPECT_GT(inside, 20) << k.stats.description;  // the product is neither empty nor the box
+  EXPECT_LT(inside, 1000);
+  // The viable share is the product's; the iterations add up.
+  EXPECT_DOUBLE_EQ(k.stats.kernel_fraction, a.stats.kernel_fraction * b.stats.kernel_fraction);
+  EXPECT_EQ(k.stats.kernel_nodes, a.stats.kernel_nodes * b.stats.kernel_nodes);
+  EXPECT_EQ(k.stats.iterations, a.stats.iterations + b.stats.iterations);
+  EXPECT_NE(k.stats.description.find("part 1 coupled_integrators_2 (x2, y2; inner, inner"),
+            std::string::npos)
+      << k.stats.description;
+}
+
+TEST(CompositeTest, ProgressSaysWhichPart) {
+  Problem p = MustBuild(CompositeJson(InnerPair(21)));
+  std::vector<std::pair<uint32_t, std::string>> seen;
+  SolveControl control;
+  control.on_progress = [&](const Progress& pr) {
+    if (seen.empty() || seen.back().first != pr.part) seen.push_back({pr.part, pr.part_model});
+    EXPECT_EQ(pr.parts, 2u);
+  };
+  ASSERT_TRUE(Solve(p, control).ok());
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0], std::make_pair(0u, std::string("coupled_integrators_1")));
+  EXPECT_EQ(seen[1], std::make_pair(1u, std::string("coupled_integrators_2")));
+  // A composite takes no resume.
+  const Kernel done = MustSolve(p);
+  EXPECT_EQ(Solve(p, {}, &done).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(CompositeTest, LabelNeedsEveryPartInnerAndCoupledOverTheOthersBox) {
+  const Kernel& k = InnerComposite();
+  EXPECT_EQ(k.stats.soundness, Soundness::kInner) << k.stats.soundness_note;
+  EXPECT_EQ(k.stats.soundness_note, "");
+  std::vector<KernelPart> parts = k.composite->parts;
+  EXPECT_EQ(LabelComposite(k, parts).soundness, Soundness::kInner);
+
+  // The first part's coupling range narrower than the second part's box: not inner.
+  Problem narrow = MustBuild(
+      CompositeJson(PartJson(1, 81, "INNER", -0.5, 0.5) + ", " + PartJson(2, 81, "INNER")));
+  const Kernel n = MustSolve(narrow);
+  EXPECT_EQ(n.stats.soundness, Soundness::kNone);
+  EXPECT_NE(n.stats.soundness_note.find("coupling range for x2, [-0.5, 0.5] m, does not contain "
+                                        "parts[1]'s box [-1, 1]"),
+            std::string::npos)
+      << n.stats.soundness_note;
+  // ... but a second part on a smaller box inside that range is again inner.
+  const Kernel small = MustSolve(MustBuild(CompositeJson(
+      PartJson(1, 81, "INNER", -0.5, 0.5) + ", " +
+      absl::StrReplaceAll(PartJson(2, 81, "INNER"), {{R"("x2", "lower": -1, "upper": 1)",
+                                                      R"("x2", "lower": -0.5, "upper": 0.5)"}}))));
+  EXPECT_EQ(small.stats.soundness, Soundness::kInner) << small.stats.soundness_note;
+
+  // A part without its claim (stopped early), or of the other class: none.
+  std::vector<KernelPart> mixed = parts;
+  mixed[1].kernel.stats.soundness = Soundness::kOuter;
+  CompositeLabel l = LabelComposite(k, mixed);
+  EXPECT_EQ(l.soundness, Soundness::kNone);
+  EXPECT_NE(l.note.find("parts[0] inner, parts[1] outer"), std::string::npos) << l.note;
+  // An unowned axis: nothing keeps it in the box.
+  std::vector<KernelPart> one = {parts[0]};
+  l = LabelComposite(k, one);
+  EXPECT_EQ(l.soundness, Soundness::kNone);
+  EXPECT_NE(l.note.find("no part keeps x2, y2 in its box"), std::string::npos) << l.note;
+  // A part facing a smaller wind than the whole game: not inner.
+  std::vector<KernelPart> calm = parts;
+  calm[1].kernel.disturbances = CandidateSet({{-0.25, 0.25}});
+  l = LabelComposite(k, calm);
+  EXPECT_EQ(l.soundness, Soundness::kNone);
+  EXPECT_NE(l.note.find("disturbance v2 ranges over [-0.25, 0.25], the whole game's over "
+                        "[-0.5, 0.5]"),
+            std::string::npos)
+      << l.note;
+
+  // Outer needs the coupling as the pilot's: the adversarial first part is no outer bracket.
+  std::vector<KernelPart> outer = parts;
+  for (KernelPart& p : outer) p.kernel.stats.soundness = Soundness::kOuter;
+  l = LabelComposite(k, outer);
+  EXPECT_EQ(l.soundness, Soundness::kNone);
+  EXPECT_NE(l.note.find("takes the state x2 as a disturbance"), std::string::npos) << l.note;
+  // With the coupling moved to its controls (covering the second part's box), it is outer.
+  KernelPart& first = outer[0];
+  first.kernel.control_variables.push_back(first.kernel.disturbance_variables.back());
+  first.kernel.disturbance_variables.pop_back();
+  first.kernel.controls = CandidateSet({first.kernel.controls.values(0), {-1, 0, 1}});
+  first.kernel.disturbances = CandidateSet({first.kernel.disturbances.values(0)});
+  EXPECT_EQ(LabelComposite(k, outer).soundness, Soundness::kOuter) << LabelComposite(k, outer).note;
+  first.kernel.controls = CandidateSet({first.kernel.controls.values(0), {-0.5, 0.5}});
+  EXPECT_EQ(LabelComposite(k, outer).soundness, Soundness::kNone);
+}
+
+TEST(CompositeTest, FileRoundTripKeepsPartsAndValues) {
+  const Kernel& k = InnerComposite();
+  const fs::path dir = fs::temp_directory_path() / ("viab_composite_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "c.h5").string();
+  ASSERT_TRUE(WriteKernel(k, path).ok());
+  absl::StatusOr<Kernel> r = ReadKernel(path);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_NE(r->composite, nullptr);
+  ASSERT_EQ(r->composite->parts.size(), 2u);
+  EXPECT_EQ(r->model, k.model);
+  EXPECT_EQ(r->grid.dims(), 4);
+  EXPECT_EQ(r->stats.soundness, Soundness::kInner);
+  EXPECT_EQ(r->stats.description, k.stats.description);
+  EXPECT_EQ(r->controls.all_values(), k.controls.all_values());
+  for (int i = 0; i < 2; ++i) {
+    const Kernel& a = k.composite->parts[i].kernel;
+    const Kernel& b = r->composite->parts[i].kernel;
+    EXPECT_EQ(a.values, b.values);
+    EXPECT_EQ(a.model, b.model);
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(b.stats.algorithm, AlgorithmKind::kInner);
+    EXPECT_EQ(b.stats.soundness, Soundness::kInner);
+    EXPECT_EQ(a.stats.description, b.stats.description);
+    EXPECT_EQ(r->composite->parts[i].axes, k.composite->parts[i].axes);
+  }
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 200; ++i) {
+    const std::vector<double> x = RandomState(rng);
+    ASSERT_EQ(r->Value(x), k.Value(x));
+  }
+  // The spec round-trips with its parts, and builds again.
+  absl::StatusOr<viab::v1::ProblemSpec> spec = ParseSpecJson(r->spec_json);
+  ASSERT_TRUE(spec.ok());
+  EXPECT_EQ(spec->parts_size(), 2);
+  // A composite with a part's values damaged is refused on writing, naming the part.
+  Kernel bad = k;
+  auto parts = std::make_shared<CompositeParts>(*k.composite);
+  parts->parts[1].kernel.values[3] = std::nanf("");
+  bad.composite = parts;
+  absl::Status s = WriteKernel(bad, (dir / "bad.h5").string());
+  EXPECT_NE(s.message().find("parts[1]: value: node 3"), std::string::npos) << s;
+  EXPECT_FALSE(fs::exists(dir / "bad.h5"));
+  fs::remove_all(dir);
+}
+
+TEST(CompositeTest, FeedbackUsesTheWholeGameAndSlicesTheWholeBox) {
+  const Kernel& k = InnerComposite();
+  absl::StatusOr<std::unique_ptr<Dynamics>> whole = ExampleModels().Create(k.model, k.parameters);
+  ASSERT_TRUE(whole.ok());
+  const Dynamics& model = **whole;
+  const std::vector<double> x = {0.3, -0.2, -0.4, 0.1};
+  const double tau = 0.1;
+  absl::StatusOr<FeedbackResult> r = ComputeFeedback(k, model, x, tau);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->u.size(), 2u);
+  ASSERT_EQ(r->v.size(), 2u);
+  EXPECT_EQ(r->value, k.Value(x));
+  // Eq. (12) by hand over the joint candidates: min_u max_v V(x + tau f(x, u, v)).
+  double best = 1e300;
+  std::vector<double> u(2), v(2), f(4), y(4);
+  for (int64_t a = 0; a < k.controls.size(); ++a) {
+    k.controls.Combination(a, absl::MakeSpan(u));
+    double worst = -1e300;
+    for (int64_t b = 0; b < k.disturbances.size(); ++b) {
+      k.disturbances.Combination(b, absl::MakeSpan(v));
+      model.Evaluate(x, u, v, absl::MakeSpan(f));
+      for (int i = 0; i < 4; ++i) y[i] = x[i] + tau * f[i];
+      worst = std::max(worst, k.Value(y));
+    }
+    best = std::min(best, worst);
+  }
+  EXPECT_NEAR(r->minmax, best, 1e-12);
+  FeedbackPolicy certified;
+  certified.rule = FeedbackRule::kCertified;
+  absl::StatusOr<FeedbackResult> c =
+      ComputeFeedback(k, model, x, tau, nullptr, nullptr, &certified);
+  EXPECT_EQ(c.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(c.status().message().find("composite"), std::string::npos);
+
+  absl::StatusOr<Slice> s = ExtractSlice(k, "x1", "x2", {{"y1", 0.0}, {"y2", 0.0}});
+  ASSERT_TRUE(s.ok()) << s.status();
+  ASSERT_EQ(s->x.size(), 11u);
+  for (size_t iy = 0; iy < s->y.size(); ++iy) {
+    for (size_t ix = 0; ix < s->x.size(); ++ix) {
+      ASSERT_EQ(s->values[iy * s->x.size() + ix], k.Value({s->x[ix], 0.0, s->y[iy], 0.0}));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace viab
