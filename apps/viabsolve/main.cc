@@ -9,6 +9,8 @@
 //   viabsolve verify KERNEL.h5 [--samples N] [--horizon T] [--seed S] [--tau S] [--dry-run]
 //   viabsolve models
 //   mpirun -np N viabsolve SPEC.json -o KERNEL.h5   (built with MPI: solver/mpi)
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -64,16 +66,19 @@ absl::Status AtError(const absl::Status& s) {
 
 std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h5"; }
 
-// Verify's progress on one line of `out`, redrawn at each whole percent.
+// Verify's progress: on a terminal one line redrawn at each whole percent, otherwise (a log)
+// one plain line per 10 %.
 std::function<void(int64_t, int64_t)> VerifyProgress(std::FILE* out) {
+  const bool tty = isatty(fileno(out));
   auto shown = std::make_shared<int64_t>(-1);
-  return [out, shown](int64_t done, int64_t total) {
-    const int64_t percent = 100 * done / total;
-    if (percent == *shown) return;
+  return [out, shown, tty](int64_t done, int64_t total) {
+    int64_t percent = 100 * done / total;
+    if (!tty) percent -= percent % 10;
+    if (percent <= *shown) return;  // the threads' reports may come out of order
     *shown = percent;
-    std::fprintf(out, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
+    std::fprintf(out, "%sviabsolve: verify: %lld of %lld flights (%lld%%)%s", tty ? "\r" : "",
                  static_cast<long long>(done), static_cast<long long>(total),
-                 static_cast<long long>(percent));
+                 static_cast<long long>(percent), tty ? "" : "\n");
   };
 }
 
@@ -340,7 +345,7 @@ int RunSolve(const std::string& spec_path, const std::string& out, const SolveFl
     if (!quiet) vo->progress = VerifyProgress(stderr);
     vo->cancelled = [] { return g_stop.load(); };
     absl::StatusOr<Verification> v = VerifyKernel(*kernel, *problem->model, *vo);
-    if (!quiet && vo->progress) std::fprintf(stderr, "\n");
+    if (!quiet && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
     if (v.ok()) {
       kernel->stats.verification = *std::move(v);
     } else {
@@ -407,7 +412,7 @@ int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegi
   o.threads = flags.threads;
   if (!flags.quiet) o.progress = VerifyProgress(stderr);
   absl::StatusOr<Verification> v = VerifyKernel(*k, **model, o);
-  if (!flags.quiet) std::fprintf(stderr, "\n");
+  if (!flags.quiet && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
   if (!v.ok()) return Fail(v.status());
   k->stats.verification = *std::move(v);
   Kernel shown;
