@@ -188,7 +188,8 @@ class DiscriminatingScheme : public Scheme {
   void InitialValues();
   // The window filter along every axis: min (outer) or max (inner) over +-window_[a] nodes.
   void Filter();
-  void FilterAxis(float* w, int a, int r);
+  // Over [j - before, j + after] along axis a.
+  void FilterAxis(float* w, int a, int before, int after);
   // Where a displacement of d cells from index k along axis i lands (a flat-index
   // contribution), or kGhost.
   int64_t Land(int i, int k, int d) const;
@@ -459,12 +460,19 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
       figures.up[i] = std::max(figures.up[i], static_cast<int>(centre));
       figures.down[i] = std::max(figures.down[i], -static_cast<int>(centre));
       if (error != nullptr) {
-        // This column's own window: the cells its reached interval, grown by the block's
-        // one-step error, meets (ComputeWindows' rule with this node's figures).
-        const int own = static_cast<int>(std::clamp<double>(
-            std::floor(spread + error[i] + 0.5 + 1e-9), 0.0, kMaxDisplacementCells));
-        figures.need[i] = std::max(figures.need[i], own);
-        if (need != nullptr) need[t.first_column + cu] = static_cast<int8_t>(own);
+        // Local windows: the reached interval [lo - e, hi + e] (cells, from the node; e the
+        // block's one-step error) is kept as it is, not rounded to a centre and made
+        // symmetric: the first node whose (closed) cell it meets, and how many more it meets.
+        // A node that moves inwards by more than its spread and the error's Lipschitz part
+        // then stays clear of the cell behind it, however little it moves.
+        const double first = std::ceil(lo - error[i] - 0.5 - 1e-9);
+        const double last = std::floor(hi + error[i] + 0.5 + 1e-9);
+        const int8_t from = cells(first);
+        const int length =
+            static_cast<int>(std::clamp<double>(last - from, 0.0, kMaxDisplacementCells));
+        out[t.first_column + cu] = from;
+        figures.need[i] = std::max(figures.need[i], length);
+        if (need != nullptr) need[t.first_column + cu] = static_cast<int8_t>(length);
       }
     }
   }
@@ -599,12 +607,15 @@ void DiscriminatingScheme::ChooseClasses() {
   levels_.assign(n, 1);
   int total = 1;
   while (2 * total <= kLocalWindowClasses) {
+    // Doubling an axis' levels halves its mean excess length, about top / (2 levels), relative
+    // to the box's extent top + 1 along it: short axes gain as much as long ones (a length of
+    // 1 instead of 2 is what lets the highest node of a slow axis move down).
     int best = -1;
     double widest = 0;
     for (int i = 0; i < n; ++i) {
-      const double per_level = static_cast<double>(top[i]) / levels_[i];
-      if (top[i] >= 2 * levels_[i] && per_level > widest) {
-        widest = per_level;
+      const double gain = static_cast<double>(top[i]) / (4.0 * levels_[i] * (top[i] + 1));
+      if (top[i] >= 2 * levels_[i] && gain > widest) {
+        widest = gain;
         best = i;
       }
     }
@@ -657,8 +668,10 @@ void DiscriminatingScheme::AssignClasses() {
         row_class_[row * pairs_u_ + a] = static_cast<uint8_t>(c);
         ++pairs[c];
         for (int i = 0; i < n; ++i) {
+          // The box runs from node k + d over the class's length: the lowest node of a
+          // viable set needs d >= 0, the highest d + length <= 0.
           const int d = centre[pair_columns_[a][i]];
-          up[i] = std::max(up[i], d - class_window_[c][i]);
+          up[i] = std::max(up[i], d);
           down[i] = std::max(down[i], -d - class_window_[c][i]);
         }
       }
@@ -678,7 +691,12 @@ void DiscriminatingScheme::AssignClasses() {
   }
   need_.clear();
   need_.shrink_to_fit();
-  class_w_.assign(class_window_.size() - 1, std::vector<float>(grid_.size(), 0.0f));
+  // Filtered copies only for the classes some (node, control) reads (the last, the largest
+  // windows, is w_ itself).
+  class_w_.assign(class_window_.size() - 1, {});
+  for (size_t c = 0; c + 1 < class_window_.size(); ++c) {
+    if (class_pairs_[c] > 0 && class_window_[c] != window_) class_w_[c].assign(grid_.size(), 0.0f);
+  }
 }
 
 int64_t DiscriminatingScheme::Land(int i, int k, int d) const {
@@ -776,7 +794,7 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   if (!p_.subdomain.whole()) {
     // A landing and its window must stay inside the ghost layers (GhostLayers): otherwise a
     // slab's result would differ from one process'.
-    const int reach = std::max(most_reach0_, 0) + window_[0];
+    const int reach = std::max(most_reach0_, 0) + window_[0] + (local_ ? 1 : 0);
     const int ghosts = std::max(p_.subdomain.ghosts_before, p_.subdomain.ghosts_after);
     if (reach >= ghosts) {
       return absl::InternalError(absl::StrCat("mpi: OUTER/INNER reach ", reach, " layers along ",
@@ -830,15 +848,15 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
 // columns are the filter's vector loops: dispatched (cpu_dispatch.h; min and max are exact, so
 // every clone gives the same floats).
 VIAB_CPU_CLONES void FilterBlock(float* base, int64_t stride, int64_t width, int64_t block,
-                                 int nodes, int r, Boundary boundary, bool take_min, float exit,
-                                 float* line) {
+                                 int nodes, int before, int after, Boundary boundary, bool take_min,
+                                 float exit, float* line) {
   for (int m = 0; m < nodes; ++m) {
     std::memcpy(&line[static_cast<size_t>(m) * block], base + m * stride, width * sizeof(float));
   }
   for (int m = 0; m < nodes; ++m) {
     float* dst = base + m * stride;
     for (int64_t c = 0; c < width; ++c) dst[c] = line[static_cast<size_t>(m) * block + c];
-    for (int d = -r; d <= r; ++d) {
+    for (int d = -before; d <= after; ++d) {
       if (d == 0) continue;
       int t = m + d;
       if (t < 0 || t >= nodes) {
@@ -863,9 +881,9 @@ VIAB_CPU_CLONES void FilterBlock(float* base, int64_t stride, int64_t width, int
   }
 }
 
-void DiscriminatingScheme::FilterAxis(float* w, int a, int r) {
+void DiscriminatingScheme::FilterAxis(float* w, int a, int before, int after) {
   const int nodes = grid_.nodes(a);
-  if (r == 0) return;
+  if (before == 0 && after == 0) return;
   const int64_t stride = grid_.stride(a);
   const int64_t outer_count = grid_.size() / (stride * nodes);
   const int64_t block = std::min<int64_t>(stride, 64);
@@ -881,21 +899,27 @@ void DiscriminatingScheme::FilterAxis(float* w, int a, int r) {
       const int64_t o = job / blocks_per_outer;
       const int64_t i0 = (job % blocks_per_outer) * block;
       FilterBlock(w + o * stride * nodes + i0, stride, std::min(block, stride - i0), block, nodes,
-                  r, boundary, take_min, exit, line.data());
+                  before, after, boundary, take_min, exit, line.data());
     }
   }
 }
 
 void DiscriminatingScheme::Filter() {
   std::memcpy(w_.data(), v_.data(), v_.size() * sizeof(float));
-  for (int a = 0; a < grid_.dims(); ++a) FilterAxis(w_.data(), a, window_[a]);
+  // Local windows are one-sided boxes [j, j + length] (TabulateRow), the global ones
+  // centred.
+  for (int a = 0; a < grid_.dims(); ++a) {
+    FilterAxis(w_.data(), a, local_ ? 0 : window_[a], window_[a]);
+  }
   if (!local_) return;
   // The last class is the largest windows, w_ itself.
   class_values_.assign(class_window_.size(), w_.data());
   for (size_t c = 0; c < class_w_.size(); ++c) {
-    if (class_window_[c] == window_) continue;
+    if (class_w_[c].empty()) continue;
     std::memcpy(class_w_[c].data(), v_.data(), v_.size() * sizeof(float));
-    for (int a = 0; a < grid_.dims(); ++a) FilterAxis(class_w_[c].data(), a, class_window_[c][a]);
+    for (int a = 0; a < grid_.dims(); ++a) {
+      FilterAxis(class_w_[c].data(), a, 0, class_window_[c][a]);
+    }
     class_values_[c] = class_w_[c].data();
   }
 }
@@ -1020,7 +1044,7 @@ CertifiedChoice DiscriminatingScheme::Certify(const Dynamics& model, absl::Span<
         break;
       }
       const int c = static_cast<int>(at / grid_.stride(i));
-      lo[i] = c - window[i];
+      lo[i] = local_ ? c : c - window[i];
       hi[i] = c + window[i];
       if (grid_.axis(i).boundary == Boundary::kExtrapolate) {
         lo[i] = std::max(lo[i], 0);
@@ -1068,9 +1092,11 @@ std::string DiscriminatingScheme::LocalDescription() const {
         "[%s] %.1f%%", absl::StrJoin(class_window_[c], ", "),
         c < class_pairs_.size() ? 100.0 * static_cast<double>(class_pairs_[c]) / all : 0.0));
   }
-  return absl::StrCat(", node-local windows over ", blocks, " blocks (",
-                      geo_.bounds.source == "declared" ? "declared" : "estimated",
-                      " bounds each): classes ", absl::StrJoin(classes, ", "));
+  return absl::StrCat(
+      ", node-local windows over ", blocks, " blocks (",
+      geo_.bounds.source == "declared" ? "declared" : "estimated",
+      " bounds each), one-sided boxes, lengths per class and share of (node, control) pairs: ",
+      absl::StrJoin(classes, ", "));
 }
 
 std::string DiscriminatingScheme::Describe() const {

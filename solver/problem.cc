@@ -191,9 +191,10 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
   if (problem.settings.algorithm != AlgorithmKind::kUpwind) {
     // The iterate, its filtered copy, and one byte per tabulated column (estimated as 8 per
     // node: the aircraft's 45 columns over its 10 chi_K nodes are 4.5).
-    // Node-local windows (INNER): a filtered copy per further window class, each column's
-    // own window while the classes are chosen, and a class byte per (row, control).
-    return n * (problem.settings.local_bounds ? 16 + 4 * (kLocalWindowClasses - 1) + 12 : 16);
+    // Node-local windows (INNER): a filtered copy per further window class that some node
+    // reads (at least one, at most kLocalWindowClasses - 1), each column's own window while
+    // the classes are chosen, and a class byte per (row, control).
+    return n * (problem.settings.local_bounds ? 16 + 4 + 12 : 16);
   }
   const bool reference = problem.settings.scheme == SchemeKind::kReference;
   // reference: two double arrays (Jacobi) + g; fast: one float array (+ g for MODEL, and a

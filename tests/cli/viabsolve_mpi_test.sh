@@ -54,9 +54,11 @@ done
 # OUTER and INNER under MPI (ghost layers as deep as a landing plus its window): the same exact
 # fixed point as one process, value for value (every sweep filters the previous iterate, so the
 # slabs' iterates are the single process's), and the same on three uneven slabs.
-for alg in OUTER INNER; do
+# INNER_LOCAL: INNER with node-local windows (its block bounds and window classes are the
+# whole grid's on every rank).
+for alg in OUTER INNER INNER_LOCAL; do
   variant "$src/examples/double_integrator.json" "$tmp/di_$alg.json" \
-    "d['solver']={'algorithm': '$alg'}; d['controls'][0]['count']=21"
+    "d['solver']={'algorithm': '${alg%_LOCAL}', 'local_bounds': '$alg' == 'INNER_LOCAL'}; d['controls'][0]['count']=21"
   "$bin" "$tmp/di_$alg.json" -o "$tmp/di_$alg.1.h5" --threads 1 -q >/dev/null 2>&1
   check "$alg: one process exits 0" test $? -eq 0
   for np in 2 3; do
@@ -79,8 +81,9 @@ cat >"$tmp/chain_ring.json" <<'JSON'
  "disturbances": [{"lower": -0.2, "upper": 0.2, "count": 2}, {"values": [0]}, {"values": [0]}],
  "solver": {"time_step": "FIXED", "fixed_delta_s": 0.2}}
 JSON
-for alg in OUTER INNER; do
-  variant "$tmp/chain_ring.json" "$tmp/ring_$alg.json" "d['solver']['algorithm']='$alg'"
+for alg in OUTER INNER INNER_LOCAL; do
+  variant "$tmp/chain_ring.json" "$tmp/ring_$alg.json" \
+    "d['solver']['algorithm']='${alg%_LOCAL}'; d['solver']['local_bounds']='$alg' == 'INNER_LOCAL'"
   "$bin" "$tmp/ring_$alg.json" -o "$tmp/ring_$alg.1.h5" --threads 1 -q >"$tmp/ring_$alg.1.out" 2>&1
   check "ring $alg: one process exits 0" test $? -eq 0
   mpi 2 "$bin" "$tmp/ring_$alg.json" -o "$tmp/ring_$alg.2.h5" --threads 1 -q >"$tmp/ring_$alg.2.out" 2>&1
