@@ -16,6 +16,7 @@ DynamicsBounds Zero(int n, int np, int nq) {
   b.state.assign(n, std::vector<double>(n, 0.0));
   b.control.assign(n, std::vector<double>(np, 0.0));
   b.disturbance.assign(n, std::vector<double>(nq, 0.0));
+  b.disturbance_curvature.assign(n, std::vector<double>(nq, 0.0));
   return b;
 }
 
@@ -38,6 +39,28 @@ void FoldDerivatives(const Dynamics& model, std::vector<double> x, std::vector<d
     z[j] = z0;
     for (int i = 0; i < n; ++i) {
       into[i][j] = std::max(into[i][j], std::abs(fp[i] - fm[i]) / (2 * step));
+    }
+  }
+}
+
+// Largest |d^2 f_i / dv_k^2| by a central second difference of step 1e-3 of v_k's range.
+void FoldCurvatures(const Dynamics& model, const std::vector<double>& x,
+                    const std::vector<double>& u, std::vector<double> v,
+                    const std::vector<double>& f, const std::vector<double>& lo,
+                    const std::vector<double>& hi, std::vector<std::vector<double>>& into) {
+  const int n = static_cast<int>(x.size());
+  std::vector<double> fp(n), fm(n);
+  for (size_t k = 0; k < v.size(); ++k) {
+    const double step = 1e-3 * (hi[k] - lo[k]);
+    if (!(step > 0)) continue;
+    const double v0 = v[k];
+    v[k] = v0 + step;
+    model.Evaluate(x, u, v, absl::MakeSpan(fp));
+    v[k] = v0 - step;
+    model.Evaluate(x, u, v, absl::MakeSpan(fm));
+    v[k] = v0;
+    for (int i = 0; i < n; ++i) {
+      into[i][k] = std::max(into[i][k], std::abs(fp[i] - 2 * f[i] + fm[i]) / (step * step));
     }
   }
 }
@@ -96,6 +119,9 @@ DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int sam
     FoldDerivatives(model, x, u, v, 0, box.x_lower, box.x_upper, b.state);
     FoldDerivatives(model, x, u, v, 1, box.u_lower, box.u_upper, b.control);
     FoldDerivatives(model, x, u, v, 2, box.v_lower, box.v_upper, b.disturbance);
+    if (!model.affine_in_disturbances()) {
+      FoldCurvatures(model, x, u, v, f, box.v_lower, box.v_upper, b.disturbance_curvature);
+    }
   }
   return b;
 }
@@ -112,7 +138,8 @@ ResolvedBounds ResolveBounds(const Dynamics& model, const BoundsBox& box, int sa
     for (double& x : row) x *= kBoundsSafetyFactor;
   };
   scale(r.bounds.speed);
-  for (auto* m : {&r.bounds.state, &r.bounds.control, &r.bounds.disturbance}) {
+  for (auto* m : {&r.bounds.state, &r.bounds.control, &r.bounds.disturbance,
+                  &r.bounds.disturbance_curvature}) {
     for (auto& row : *m) scale(row);
   }
   r.source = "estimated";

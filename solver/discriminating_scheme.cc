@@ -47,6 +47,28 @@ double CommandTime(const KernelGeometry& geo, int axis, double delta) {
 
 namespace {
 
+// INNER's margin for the winds between their candidates (f not affine in v), per axis: along
+// each component the distance from f to its interpolation between neighbouring candidates,
+// which lies in the candidates' hull; at most the slope times gap / 2 and, where the
+// curvature is known, its bound times gap^2 / 8. Multilinear interpolation's error is at most
+// the sum of the components' one-dimensional ones.
+std::vector<double> WindGapMargin(const Problem& p, const DynamicsBounds& b) {
+  const int n = p.grid.dims();
+  std::vector<double> m(n, 0.0);
+  if (p.model->affine_in_disturbances()) return m;
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < p.disturbances.components(); ++k) {
+      const double gap = LargestGap(p.disturbances.values(k));
+      double term = b.disturbance[i][k] * gap / 2;
+      if (!b.disturbance_curvature.empty()) {
+        term = std::min(term, b.disturbance_curvature[i][k] * gap * gap / 8);
+      }
+      m[i] += term;
+    }
+  }
+  return m;
+}
+
 std::vector<double> Margins(const Problem& p, const KernelGeometry& geo, double delta, bool outer,
                             const std::vector<double>& v_margin) {
   const Grid& grid = p.grid;
@@ -579,15 +601,7 @@ void DiscriminatingScheme::ComputeBlockErrors() {
     KernelGeometry geo = geo_;
     geo.bounds = ResolveBounds(*p_.model, box, kLocalBoundsSamples,
                                kBoundsSeed + 1 + static_cast<uint64_t>(b));
-    std::vector<double> v_margin(n, 0.0);
-    if (!p_.model->affine_in_disturbances()) {
-      for (int i = 0; i < n; ++i) {
-        for (int k = 0; k < p_.disturbances.components(); ++k) {
-          v_margin[i] +=
-              geo.bounds.bounds.disturbance[i][k] * LargestGap(p_.disturbances.values(k)) / 2;
-        }
-      }
-    }
+    const std::vector<double> v_margin = WindGapMargin(p_, geo.bounds.bounds);
     const std::vector<double> e = Margins(p_, geo, geo_.delta, /*outer=*/false, v_margin);
     // Both are bounds on the same quantity: the smaller holds.
     for (int i = 0; i < n; ++i) {
@@ -1145,18 +1159,13 @@ KernelGeometry ComputeKernelGeometry(const Problem& p, double delta) {
   }
   geo.quantisation.assign(n, 0.0);
   geo.interval.assign(n, 0.0);
-  std::vector<double> v_margin(n, 0.0);
+  const std::vector<double> v_margin = WindGapMargin(p, b);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < p.controls.components(); ++j) {
       if (IsInterval(p, j)) {
         geo.interval[i] += b.control[i][j] * (p.controls.upper(j) - p.controls.lower(j)) / 2;
       } else {
         geo.quantisation[i] += b.control[i][j] * LargestGap(p.controls.values(j)) / 2;
-      }
-    }
-    if (!p.model->affine_in_disturbances()) {
-      for (int k = 0; k < p.disturbances.components(); ++k) {
-        v_margin[i] += b.disturbance[i][k] * LargestGap(p.disturbances.values(k)) / 2;
       }
     }
   }

@@ -48,6 +48,10 @@ struct BoundsBox {
 struct DynamicsBounds {
   std::vector<double> speed;
   std::vector<std::vector<double>> state, control, disturbance;
+  // Per state and disturbance component: the largest |d^2 f_i / dv_k^2|, or empty where not
+  // known (declared bounds may leave it out). With it the gap between candidate winds costs
+  // gap^2 / 8 times it instead of gap / 2 times the slope (INNER's wind margin).
+  std::vector<std::vector<double>> disturbance_curvature;
 };
 
 class Dynamics {

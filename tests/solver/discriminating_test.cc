@@ -171,7 +171,7 @@ class Underdeclared : public Dynamics {
     dx[0] = 2 * x[0] + u[0] + v[0];
   }
   bool DeclaredBounds(const BoundsBox&, DynamicsBounds* out) const override {
-    *out = {{1.0}, {{2.0}}, {{1.0}}, {{1.0}}};  // |f| reaches 2 + 1 + 1 on [-1, 1]
+    *out = {{1.0}, {{2.0}}, {{1.0}}, {{1.0}}, {}};  // |f| reaches 2 + 1 + 1 on [-1, 1]
     return true;
   }
 
@@ -190,6 +190,44 @@ TEST(DiscriminatingTest, UnderdeclaredBoundsAreCaught) {
   EXPECT_GT(seen.speed[0], 3.5);
   EXPECT_LE(seen.speed[0], 4.0 + 1e-9);
   EXPECT_NEAR(seen.state[0][0], 2.0, 1e-6);
+}
+
+// A wind that enters f quadratically: x' = u + v^2 on [-1, 1]^2, v's candidates -1, 0, 1.
+class QuadraticWind : public Dynamics {
+ public:
+  const std::vector<Variable>& states() const override { return states_; }
+  const std::vector<Variable>& controls() const override { return inputs_; }
+  const std::vector<Variable>& disturbances() const override { return inputs_; }
+  void Evaluate(absl::Span<const double>, absl::Span<const double> u, absl::Span<const double> v,
+                absl::Span<double> dx) const override {
+    dx[0] = u[0] + v[0] * v[0];
+  }
+
+ private:
+  std::vector<Variable> states_ = {{"x", "1"}};
+  std::vector<Variable> inputs_ = {{"w", "1"}};
+};
+
+// INNER's wind margin between candidates: f lies within gap^2 / 8 times its curvature of its
+// interpolation between neighbouring candidates (which lies in their hull), four times less
+// here than the slope's gap / 2 (2 x 1/2 against 2 x 1/8), and the sampled curvature is the
+// true one (central second differences of a quadratic are exact).
+TEST(DiscriminatingTest, TheWindMarginUsesTheCurvature) {
+  const BoundsBox box{{-1}, {1}, {-1}, {1}, {-1}, {1}};
+  const DynamicsBounds seen = SampleBounds(QuadraticWind(), box);
+  ASSERT_EQ(seen.disturbance_curvature.size(), 1u);
+  EXPECT_NEAR(seen.disturbance_curvature[0][0], 2.0, 1e-6);
+  EXPECT_NEAR(seen.disturbance[0][0], 2.0, 1e-3);
+  Problem p;
+  p.model = std::make_shared<QuadraticWind>();
+  p.grid = Grid({GridAxis{"x", "1", -1, 1, 21, Boundary::kNotViable}});
+  p.controls = CandidateSet({{-1, 1}});
+  p.disturbances = CandidateSet({{-1, 0, 1}});
+  p.settings.algorithm = AlgorithmKind::kInner;
+  const double delta = 0.05;
+  const KernelGeometry geo = ComputeKernelGeometry(p, delta);
+  const double wind = (geo.margin[0] - p.grid.spacing(0) / 2) / delta;  // no L terms: f(u, v)
+  EXPECT_NEAR(wind, kBoundsSafetyFactor * 2.0 / 8, 1e-4);
 }
 
 TEST(DiscriminatingTest, SpecsThatCannotWorkAreRefused) {
