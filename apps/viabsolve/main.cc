@@ -15,18 +15,22 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "apps/viabsolve/progress_bar.h"
 #include "base/axis_value.h"
 #include "base/file.h"
 #include "plot/plot.h"
 #include "sim/reduced/reduced_model.h"
+#include "solver/composite.h"
 #include "solver/discriminating_scheme.h"
 #include "solver/kernel_io.h"
 #include "solver/models/examples.h"
@@ -59,6 +63,19 @@ absl::Status AtError(const absl::Status& s) {
 }
 
 std::string CheckpointPath(const std::string& out) { return out + ".checkpoint.h5"; }
+
+// Verify's progress on one line of `out`, redrawn at each whole percent.
+std::function<void(int64_t, int64_t)> VerifyProgress(std::FILE* out) {
+  auto shown = std::make_shared<int64_t>(-1);
+  return [out, shown](int64_t done, int64_t total) {
+    const int64_t percent = 100 * done / total;
+    if (percent == *shown) return;
+    *shown = percent;
+    std::fprintf(out, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
+                 static_cast<long long>(done), static_cast<long long>(total),
+                 static_cast<long long>(percent));
+  };
+}
 
 // The closed-loop figures of `viabsolve verify`, when the file has them.
 void PrintVerification(const Kernel& k, std::FILE* out) {
@@ -136,15 +153,35 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
                  s.residual, s.tolerance);
   }
   std::fprintf(out, "time       %.2f s wall (%.2f s setup)\n", s.wall_seconds, s.setup_seconds);
-  std::fprintf(out, "kernel     %lld nodes with V <= 0 = %.3f%% of the grid\n",
-               static_cast<long long>(s.kernel_nodes), 100 * s.kernel_fraction);
+  std::fprintf(out, "kernel     %lld nodes with V <= 0 = %.3f%% of the %s\n",
+               static_cast<long long>(s.kernel_nodes), 100 * s.kernel_fraction,
+               k.composite != nullptr ? "product of the parts' grids" : "grid");
   float vmin = 0, vmax = 0;
-  if (!k.values.empty()) {
-    auto [lo, hi] = std::minmax_element(k.values.begin(), k.values.end());
-    vmin = *lo;
-    vmax = *hi;
-  }
+  ValueRange(k, &vmin, &vmax);
   std::fprintf(out, "values     min %.4g, max %.4g\n", vmin, vmax);
+  if (k.composite != nullptr) {
+    std::fprintf(out, "parts      %zu, V the largest of their values\n", k.composite->parts.size());
+    for (size_t i = 0; i < k.composite->parts.size(); ++i) {
+      const Kernel& p = k.composite->parts[i].kernel;
+      std::string axes;
+      for (const GridAxis& a : p.grid.axes()) {
+        absl::StrAppend(&axes, axes.empty() ? "" : " x ",
+                        absl::StrFormat("%s [%g, %g] %d", a.name, a.lower, a.upper, a.nodes));
+      }
+      std::fprintf(out,
+                   "  [%zu] %s: model %s on %s = %lld nodes; %s, soundness %s, %.3f%% viable\n", i,
+                   p.name.empty() ? "-" : p.name.c_str(), p.model.c_str(), axes.c_str(),
+                   static_cast<long long>(p.grid.size()), AlgorithmName(p.stats.algorithm),
+                   SoundnessName(p.stats.soundness), 100 * p.stats.kernel_fraction);
+      if (!p.stats.soundness_note.empty()) {
+        std::fprintf(out, "       (%s)\n", p.stats.soundness_note.c_str());
+      }
+    }
+    const std::vector<std::string> unowned = UnownedAxes(k.grid, k.composite->parts);
+    if (!unowned.empty()) {
+      std::fprintf(out, "  unowned axes: %s\n", absl::StrJoin(unowned, ", ").c_str());
+    }
+  }
   PrintVerification(k, out);
 }
 
@@ -158,17 +195,35 @@ std::string InfoJson(const Kernel& k) {
                         "\"upper\": %.17g, \"nodes\": %d, \"boundary\": \"%s\"}",
                         a.name, a.unit, a.lower, a.upper, a.nodes, BoundaryName(a.boundary)));
   }
+  std::string parts;
+  if (k.composite != nullptr) {
+    for (const KernelPart& part : k.composite->parts) {
+      const Kernel& p = part.kernel;
+      std::string names;
+      for (const GridAxis& a : p.grid.axes()) {
+        absl::StrAppend(&names, names.empty() ? "" : ", ", "\"", a.name, "\"");
+      }
+      absl::StrAppend(
+          &parts, parts.empty() ? "" : ", ",
+          absl::StrFormat(
+              "{\"name\": \"%s\", \"model\": \"%s\", \"axes\": [%s], \"nodes\": %d, "
+              "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"kernel_fraction\": %.6f}",
+              p.name, p.model, names, p.grid.size(), AlgorithmName(p.stats.algorithm),
+              SoundnessName(p.stats.soundness), p.stats.kernel_fraction));
+    }
+    parts = absl::StrCat(", \"parts\": [", parts, "]");
+  }
   return absl::StrFormat(
       "{\"name\": \"%s\", \"model\": \"%s\", \"complete\": %s, \"nodes\": %d, \"axes\": [%s], "
       "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"bounds\": \"%s\", \"scheme\": \"%s\", "
       "\"time_step\": \"%s\", \"delta_min_s\": %.6g, \"delta_max_s\": %.6g, "
       "\"iterations\": %d, \"stop_reason\": \"%s\", \"residual\": %.6g, \"tolerance\": %.6g, "
-      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f}",
+      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f%s}",
       k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes,
       AlgorithmName(s.algorithm), SoundnessName(s.soundness), s.bounds, SchemeName(s.scheme),
       TimeStepName(s.time_step), s.delta_min, s.delta_max, s.iterations,
       StopReasonName(s.stop_reason), s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes,
-      s.kernel_fraction);
+      s.kernel_fraction, parts);
 }
 
 struct SolveFlags {
@@ -278,12 +333,33 @@ int RunSolve(const std::string& spec_path, const std::string& out, const SolveFl
                  flags.checkpoint.c_str());
     return 130;
   }
+  // The spec's verify section: the finished kernel flown before it is written, so that the
+  // file carries its figures. A failed or interrupted check still writes the kernel.
+  absl::Status verified = absl::OkStatus();
+  if (std::optional<VerifyOptions> vo = SpecVerifyOptions(*problem)) {
+    if (!quiet) vo->progress = VerifyProgress(stderr);
+    vo->cancelled = [] { return g_stop.load(); };
+    absl::StatusOr<Verification> v = VerifyKernel(*kernel, *problem->model, *vo);
+    if (!quiet && vo->progress) std::fprintf(stderr, "\n");
+    if (v.ok()) {
+      kernel->stats.verification = *std::move(v);
+    } else {
+      verified = v.status();
+    }
+  }
   absl::Status s = WriteKernel(*kernel, out);
   if (!s.ok()) return Fail(s);
   std::error_code ec;
   std::filesystem::remove(cp, ec);
   PrintSummary(*kernel, stdout);
   std::printf("written    %s\n", out.c_str());
+  if (!verified.ok()) {
+    std::fprintf(stderr,
+                 "viabsolve: the spec's verify section did not complete (%s); the kernel is "
+                 "written without it: viabsolve verify %s\n",
+                 std::string(verified.message()).c_str(), out.c_str());
+    return absl::IsCancelled(verified) ? 130 : 1;
+  }
   return 0;
 }
 
@@ -329,19 +405,9 @@ int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegi
   o.max_step = flags.max_step;
   o.max_vertices = flags.max_vertices;
   o.threads = flags.threads;
-  int64_t shown_percent = -1;
-  if (!flags.quiet) {
-    o.progress = [&](int64_t done, int64_t total) {
-      const int64_t percent = 100 * done / total;
-      if (percent == shown_percent) return;
-      shown_percent = percent;
-      std::fprintf(stderr, "\rviabsolve: verify: %lld of %lld flights (%lld%%)",
-                   static_cast<long long>(done), static_cast<long long>(total),
-                   static_cast<long long>(percent));
-    };
-  }
+  if (!flags.quiet) o.progress = VerifyProgress(stderr);
   absl::StatusOr<Verification> v = VerifyKernel(*k, **model, o);
-  if (shown_percent >= 0) std::fprintf(stderr, "\n");
+  if (!flags.quiet) std::fprintf(stderr, "\n");
   if (!v.ok()) return Fail(v.status());
   k->stats.verification = *std::move(v);
   Kernel shown;

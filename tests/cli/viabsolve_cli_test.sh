@@ -70,6 +70,39 @@ check "value outside at (0.9, 0.9)" contains "$tmp/value2.out" "outside the kern
 "$bin" value "$tmp/di.h5" --at x=0 2>"$tmp/value.err"
 check "value names a missing axis" contains "$tmp/value.err" "axis 'y' \\[m/s\\] not given"
 
+# A composite (two INNER parts of coupled_integrators): parts solved in turn, progress lines
+# name the part, info lists the parts, V and slices over the whole game's axes.
+"$bin" "$src/examples/coupled_integrators_composite.json" -o "$tmp/ci.h5" --progress-format lines \
+  >"$tmp/ci.out" 2>"$tmp/ci.err"
+check "composite: solve exits 0" test $? -eq 0
+check "composite: progress names part 1" contains "$tmp/ci.out" "part=0 parts=2 part_model=coupled_integrators_1"
+check "composite: progress names part 2" contains "$tmp/ci.out" "part=1 parts=2 part_model=coupled_integrators_2"
+"$bin" info "$tmp/ci.h5" >"$tmp/ci_info.out"
+check "composite: info lists the parts" contains "$tmp/ci_info.out" "\[1\] second: model coupled_integrators_2 on x2"
+check "composite: inner" contains "$tmp/ci_info.out" "algorithm  inner, soundness inner"
+"$bin" info "$tmp/ci.h5" --json >"$tmp/ci_info.json"
+check "composite: info --json has the parts" /usr/bin/python3 -c "
+import json, sys; d = json.load(open('$tmp/ci_info.json'))
+sys.exit(0 if [p['model'] for p in d['parts']] == ['coupled_integrators_1', 'coupled_integrators_2'] else 1)"
+"$bin" value "$tmp/ci.h5" --at x1=0 --at y1=0 --at x2=0 --at y2=0 >"$tmp/ci_v.out"
+check "composite: the origin is inside" contains "$tmp/ci_v.out" "inside the kernel"
+"$bin" value "$tmp/ci.h5" --at x1=0 --at y1=0 --at x2=0.9 --at y2=0.9 >"$tmp/ci_v2.out"
+check "composite: one part outside is outside" contains "$tmp/ci_v2.out" "outside the kernel"
+"$bin" slice "$tmp/ci.h5" --x x1 --y x2 -o "$tmp/ci.png" >/dev/null
+check "composite: slice writes a PNG" test "$(head -c 4 "$tmp/ci.png" | tail -c 3)" = "PNG"
+/usr/bin/python3 - "$tmp/ci.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1]) as f:  # docs/kernel-format.md, "Composite kernels"
+    assert int(f.attrs["format_version"]) == 3 and "value" not in f
+    assert int(f["parts"].attrs["count"]) == 2
+    v = [f["parts/%d/value" % i][()] for i in range(2)]
+    fraction = np.mean(v[0] <= 0) * np.mean(v[1] <= 0)
+    assert abs(fraction - float(f["stats"].attrs["kernel_fraction"])) < 1e-9, fraction
+    assert f["parts/1/axes/names"][0].decode() == "x2"
+    assert f["stats"].attrs["soundness"].decode() == "inner"
+PY
+check "composite: h5py reads the layout" test $? -eq 0
+
 # SIGINT writes a checkpoint; --resume finishes; the kernel agrees with an uninterrupted run.
 cat >"$tmp/big.json" <<'JSON'
 {"model": "linear_chain", "parameters": {"states": 3},
@@ -109,5 +142,25 @@ print("resume vs uninterrupted: sign mismatch %.5f, max |dV| %.2e" % (mismatch, 
 sys.exit(0 if mismatch < 0.005 else 1)
 PY
 check "resumed kernel equals the uninterrupted one" test $? -eq 0
+
+# A spec's verify section: the solve flies the finished kernel and the file carries the figures
+# (info shows them); a bad section is refused by name before any solve.
+sed -e 's/"nodes": 101}/"nodes": 41}/' -e 's/"solver": {"tolerance": 1e-6}/"solver": {"tolerance": 1e-4},\n  "verify": {"samples": 40, "horizon_s": 5, "seed": 3}/' \
+  "$src/examples/double_integrator.json" >"$tmp/verify.json"
+"$bin" "$tmp/verify.json" -o "$tmp/verify.h5" -q >"$tmp/verify.out" 2>"$tmp/verify.err"
+check "solve with a verify section exits 0" test $? -eq 0
+"$bin" info "$tmp/verify.h5" >"$tmp/verify_info.out"
+check "the file carries the spec's verification" \
+  contains "$tmp/verify_info.out" "verify     40 viable + 40 non-viable starts (with replacement), 5 s, .* seed 3"
+check "the verification has its cases" contains "$tmp/verify_info.out" "plain      adversary         40"
+sed 's/"samples": 40/"samples": 0/' "$tmp/verify.json" >"$tmp/verify_bad.json"
+"$bin" "$tmp/verify_bad.json" -o "$tmp/verify_bad.h5" 2>"$tmp/verify_bad.err"
+check "a bad verify section exits 2" test $? -eq 2
+check "a bad verify section is named" contains "$tmp/verify_bad.err" "verify.samples: must be in"
+check "nothing written for a bad verify section" test ! -e "$tmp/verify_bad.h5"
+/usr/bin/python3 -c "import json; d=json.load(open('$src/examples/coupled_integrators_composite.json')); \
+d['verify']={'samples': 10}; json.dump(d, open('$tmp/verify_composite.json', 'w'))"
+"$bin" "$tmp/verify_composite.json" -o "$tmp/verify_composite.h5" 2>"$tmp/verify_composite.err"
+check "a composite's verify section is refused by name" contains "$tmp/verify_composite.err" "verify: a composite kernel"
 
 checks_summary viabsolve_cli_test
