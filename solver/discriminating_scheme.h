@@ -45,8 +45,8 @@ struct KernelGeometry {
   // OUTER: rho_i = h_i + delta sum_j L_ij h_j / 2 + delta^2 sum_j L_ij M_j / 2
   //        + delta quantisation_i + delta interval_i (docs/solver.md derives it).
   // INNER: the one-step error e_i = h_i / 2 + delta sum_j L_ij h_j / 2
-  //        + delta^2 sum_j L_ij M_j / 2 (+ delta sum_k |df_i/dv_k| gap_k / 2 when f is not
-  //        affine in v).
+  //        + delta^2 sum_j L_ij M_j / 2 (+ delta sum_k min(|df_i/dv_k| gap_k / 2,
+  //        |d2f_i/dv_k2| gap_k^2 / 8) when f is not affine in v).
   std::vector<double> margin;
   // Per axis: the control whose first-order lag the state is (Dynamics::LinearLag), or -1.
   // Such an axis moves by its exact transition, and its margin has no term of its own:
