@@ -187,11 +187,12 @@ CompositeLabel LabelComposite(const Kernel& whole, const std::vector<KernelPart>
 }
 
 absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<Kernel> kernels) {
-  if (kernels.size() != problem.parts.size()) {
+  if (kernels.empty() || kernels.size() > problem.parts.size()) {
     return absl::InternalError(
         StrCat("composite: ", kernels.size(), " kernels for ", problem.parts.size(), " parts"));
   }
-  Kernel k = KernelFromValues(problem, {}, SolveStats{}, true);
+  const size_t solved = kernels.size();
+  Kernel k = KernelFromValues(problem, {}, SolveStats{}, solved == problem.parts.size());
   auto composite = std::make_shared<CompositeParts>();
   SolveStats& s = k.stats;
   s.kernel_fraction = 1;
@@ -243,6 +244,13 @@ absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<K
   const CompositeLabel label = LabelComposite(k, composite->parts);
   s.soundness = label.soundness;
   s.soundness_note = label.note;
+  if (!k.complete) {
+    const size_t done = solved - (composite->parts.back().kernel.complete ? 0 : 1);
+    s.soundness = Soundness::kNone;
+    s.soundness_note = StrCat("a checkpoint: ", done, " of ", problem.parts.size(),
+                              " parts solved (resume the solve)");
+    s.stop_reason = StopReason::kCheckpoint;
+  }
   // The viable nodes of the product of the parts' grids.
   double product = 1;
   for (const KernelPart& part : composite->parts) product *= part.kernel.stats.kernel_nodes;
@@ -253,42 +261,73 @@ absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<K
 
 absl::StatusOr<std::optional<Kernel>> SolveComposite(const Problem& problem,
                                                      const SolveControl& control,
-                                                     const Kernel* resume,
+                                                     const Kernel* resume, bool root,
                                                      const SolvePartFn& solve_part) {
+  const size_t count = problem.parts.size();
+  const std::vector<KernelPart>* resumed = nullptr;
   if (resume != nullptr) {
-    return absl::InvalidArgumentError(
-        "resume: a composite spec is solved part by part and takes no checkpoint (solve it "
-        "without resume)");
+    if (resume->composite == nullptr) {
+      return absl::InvalidArgumentError(
+          "resume: the checkpoint is a single game's, the spec a composite's (solve without "
+          "resume)");
+    }
+    if (resume->model != problem.model_name || resume->composite->parts.size() > count) {
+      return absl::InvalidArgumentError(
+          StrCat("resume: the checkpoint is a composite of model '", resume->model, "' with ",
+                 resume->composite->parts.size(), " parts, the spec of '", problem.model_name,
+                 "' with ", count));
+    }
+    resumed = &resume->composite->parts;
   }
-  std::vector<Kernel> kernels;
-  const uint32_t count = static_cast<uint32_t>(problem.parts.size());
-  for (uint32_t i = 0; i < count; ++i) {
+  std::vector<Kernel> kernels;  // the parts done (on the root)
+  uint64_t sweeps_before = 0;   // their sweeps
+  for (size_t i = 0; i < count; ++i) {
     const Problem& part = problem.parts[i];
+    const std::string which = StrCat("parts[", i, "] (", part.model_name, "): ");
+    const Kernel* from = nullptr;
+    if (resumed != nullptr && i < resumed->size()) {
+      from = &(*resumed)[i].kernel;
+      if (absl::Status s = CheckResumable(part, *from); !s.ok()) {
+        return absl::Status(s.code(), StrCat(which, s.message()));
+      }
+      if (from->complete) {  // solved before the interruption: kept as it is
+        if (root) kernels.push_back(*from);
+        sweeps_before += from->stats.iterations;
+        continue;
+      }
+    }
     SolveControl each;
     each.stop = control.stop;
+    const uint32_t index = static_cast<uint32_t>(i);
     if (control.on_progress) {
-      each.on_progress = [&control, i, count, &part](const Progress& p) {
+      each.on_progress = [&control, index, count, sweeps_before, &part](const Progress& p) {
         Progress tagged = p;
-        tagged.part = i;
-        tagged.parts = count;
+        tagged.part = index;
+        tagged.parts = static_cast<uint32_t>(count);
         tagged.part_model = part.model_name;
+        tagged.iteration += sweeps_before;
         control.on_progress(tagged);
       };
     }
-    absl::StatusOr<std::optional<Kernel>> k = solve_part(part, each);
-    if (!k.ok()) {
-      return absl::Status(k.status().code(),
-                          StrCat("parts[", i, "] (", part.model_name, "): ", k.status().message()));
+    if (control.on_checkpoint) {
+      each.checkpoint_seconds = control.checkpoint_seconds;
+      each.on_checkpoint = [&control, &problem, &kernels](const Kernel& iterate) {
+        std::vector<Kernel> partial = kernels;
+        partial.push_back(iterate);
+        absl::StatusOr<Kernel> made = MakeCompositeKernel(problem, std::move(partial));
+        if (made.ok()) control.on_checkpoint(*made);
+      };
     }
-    if (!k->has_value()) continue;  // not the root
-    if (!(*k)->complete) {
-      return absl::CancelledError(StrCat("interrupted while solving parts[", i, "] (",
-                                         part.model_name, ") of ", count,
-                                         ": a composite is not checkpointed; solve it again"));
+    absl::StatusOr<std::optional<Kernel>> k = solve_part(part, each, from);
+    if (!k.ok()) return absl::Status(k.status().code(), StrCat(which, k.status().message()));
+    const bool interrupted = k->has_value() && !(*k)->complete;
+    if (root && k->has_value()) {
+      sweeps_before += (*k)->stats.iterations;
+      kernels.push_back(**std::move(k));
     }
-    kernels.push_back(**std::move(k));
+    if (interrupted) break;  // the composite so far: a checkpoint
   }
-  if (kernels.empty()) return std::optional<Kernel>();
+  if (!root) return std::optional<Kernel>();
   absl::StatusOr<Kernel> made = MakeCompositeKernel(problem, std::move(kernels));
   if (!made.ok()) return made.status();
   return std::optional<Kernel>(*std::move(made));

@@ -62,18 +62,23 @@ CompositeLabel LabelComposite(const Kernel& whole, const std::vector<KernelPart>
 // The composite kernel of `problem` (a composite: problem.parts) from its parts' kernels, in
 // order: the whole game's model, candidates and grid, the parts, the label above, the
 // description (parts, unowned axes) and the summed work; viable share: the product of the
-// parts' (each part's box taken as the whole's on its axes).
+// parts' (each part's box taken as the whole's on its axes). Fewer kernels than parts, or an
+// incomplete last one, make a checkpoint (complete false, soundness none): what a resume
+// continues from.
 absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<Kernel> parts);
 
 // Solves each part of a composite in turn with `solve_part` (Solve, or the MPI driver: it
-// returns the kernel on the root, std::nullopt elsewhere), its progress tagged with the part
-// (Progress::part), and returns the composite on the root. A composite takes no resume and
-// writes no checkpoints; an interrupted part ends the solve with CANCELLED.
-using SolvePartFn =
-    std::function<absl::StatusOr<std::optional<Kernel>>(const Problem& part, const SolveControl&)>;
+// returns the kernel on the root, std::nullopt elsewhere, and a kernel with complete false
+// wherever the part was interrupted), its progress tagged with the part (Progress::part;
+// iteration counts the sweeps of all parts so far) and its checkpoints made composites of the
+// parts done and the current iterate. `resume`: such a checkpoint (every process reads it):
+// its finished parts are kept, its unfinished one continues, each checked as a part's resume
+// (CheckResumable). Returns the composite on the root (incomplete if interrupted).
+using SolvePartFn = std::function<absl::StatusOr<std::optional<Kernel>>(
+    const Problem& part, const SolveControl&, const Kernel* resume)>;
 absl::StatusOr<std::optional<Kernel>> SolveComposite(const Problem& problem,
                                                      const SolveControl& control,
-                                                     const Kernel* resume,
+                                                     const Kernel* resume, bool root,
                                                      const SolvePartFn& solve_part);
 
 }  // namespace viab

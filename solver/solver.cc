@@ -285,13 +285,14 @@ absl::StatusOr<std::optional<Kernel>> RunSolveLoop(const Problem& problem, Schem
 absl::StatusOr<Kernel> Solve(const Problem& problem, const SolveControl& control,
                              const Kernel* resume) {
   if (!problem.parts.empty()) {
-    absl::StatusOr<std::optional<Kernel>> k = SolveComposite(
-        problem, control, resume,
-        [](const Problem& part, const SolveControl& each) -> absl::StatusOr<std::optional<Kernel>> {
-          absl::StatusOr<Kernel> k = Solve(part, each);
-          if (!k.ok()) return k.status();
-          return std::optional<Kernel>(*std::move(k));
-        });
+    absl::StatusOr<std::optional<Kernel>> k =
+        SolveComposite(problem, control, resume, true,
+                       [](const Problem& part, const SolveControl& each,
+                          const Kernel* from) -> absl::StatusOr<std::optional<Kernel>> {
+                         absl::StatusOr<Kernel> k = Solve(part, each, from);
+                         if (!k.ok()) return k.status();
+                         return std::optional<Kernel>(*std::move(k));
+                       });
     if (!k.ok()) return k.status();
     return **std::move(k);
   }

@@ -219,21 +219,25 @@ absl::StatusOr<std::optional<Kernel>> SolveDistributed(const Problem& problem,
                                                        const SolveControl& control,
                                                        const Kernel* resume) {
   if (!problem.parts.empty()) {
-    // Each part over every rank in turn; rank 0's word on an interrupted part ends the
+    // Each part over every rank in turn. Rank 0's word on an interrupted part ends the
     // composite on every rank alike (a rank alone would wait for the next part forever).
-    return SolveComposite(
-        problem, control, resume,
-        [](const Problem& part, const SolveControl& each) -> absl::StatusOr<std::optional<Kernel>> {
-          absl::StatusOr<std::optional<Kernel>> k = SolveDistributed(part, each, nullptr);
-          if (!k.ok()) return k;
-          int interrupted = k->has_value() && !(*k)->complete ? 1 : 0;
-          MPI_Bcast(&interrupted, 1, MPI_INT, 0, MPI_COMM_WORLD);
-          if (interrupted) {
-            return absl::CancelledError(
-                "interrupted: a composite is not checkpointed; solve it again");
-          }
-          return k;
-        });
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    return SolveComposite(problem, control, resume, rank == 0,
+                          [](const Problem& part, const SolveControl& each,
+                             const Kernel* from) -> absl::StatusOr<std::optional<Kernel>> {
+                            absl::StatusOr<std::optional<Kernel>> k =
+                                SolveDistributed(part, each, from);
+                            if (!k.ok()) return k;
+                            int interrupted = k->has_value() && !(*k)->complete ? 1 : 0;
+                            MPI_Bcast(&interrupted, 1, MPI_INT, 0, MPI_COMM_WORLD);
+                            if (interrupted && !k->has_value()) {
+                              Kernel marker;  // this rank's sign to stop; rank 0 holds the iterate
+                              marker.complete = false;
+                              return std::optional<Kernel>(std::move(marker));
+                            }
+                            return k;
+                          });
   }
   const Clock::time_point start = Clock::now();
   int rank = 0, size = 1;

@@ -102,6 +102,33 @@ with h5py.File(sys.argv[1]) as f:  # docs/kernel-format.md, "Composite kernels"
     assert f["stats"].attrs["soundness"].decode() == "inner"
 PY
 check "composite: h5py reads the layout" test $? -eq 0
+# Interrupted in its second part, a composite writes a checkpoint (the first part done, the
+# second's iterate); --resume finishes it, value for value as an uninterrupted solve.
+/usr/bin/python3 - "$src/examples/coupled_integrators_composite.json" "$tmp/cbig.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+for p in d["parts"]:
+    p["solver"] = {"max_iterations": 1200, "tolerance": 1e-12, "acceleration": "NO_ACCELERATION"}
+    for a in p["axes"]:
+        a["nodes"] = 161
+json.dump(d, open(sys.argv[2], "w"))
+PY
+"$bin" "$tmp/cbig.json" -o "$tmp/cbig_ref.h5" -q >/dev/null
+"$bin" "$tmp/cbig.json" -o "$tmp/cbig.h5" --progress-format lines >"$tmp/cint.out" 2>"$tmp/cint.err" &
+pid=$!
+for _ in $(seq 1200); do
+  grep -q 'part=1 parts=2' "$tmp/cint.out" 2>/dev/null && break
+  sleep 0.05
+done
+kill -INT $pid
+wait $pid
+check "composite: SIGINT in part 2 exits 130" test $? -eq 130
+"$bin" info "$tmp/cbig.h5.checkpoint.h5" >"$tmp/ccp.out"
+check "composite: checkpoint of 1 of 2 parts" contains "$tmp/ccp.out" "a checkpoint: 1 of 2 parts solved"
+"$bin" "$tmp/cbig.json" -o "$tmp/cbig.h5" --resume -q >/dev/null 2>"$tmp/cres.err"
+check "composite: resume exits 0" test $? -eq 0
+check "composite: resumed equals uninterrupted" /usr/bin/python3 "$src/tests/cli/compare_kernels.py" \
+  "$tmp/cbig_ref.h5" "$tmp/cbig.h5" 0
 
 # SIGINT writes a checkpoint; --resume finishes; the kernel agrees with an uninterrupted run.
 cat >"$tmp/big.json" <<'JSON'

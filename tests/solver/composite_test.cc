@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -169,18 +170,80 @@ TEST(CompositeTest, ValueIsTheLargestPartValue) {
 TEST(CompositeTest, ProgressSaysWhichPart) {
   Problem p = MustBuild(CompositeJson(InnerPair(21)));
   std::vector<std::pair<uint32_t, std::string>> seen;
+  uint64_t last = 0;
   SolveControl control;
   control.on_progress = [&](const Progress& pr) {
     if (seen.empty() || seen.back().first != pr.part) seen.push_back({pr.part, pr.part_model});
     EXPECT_EQ(pr.parts, 2u);
+    EXPECT_GT(pr.iteration, last);  // the sweeps of all parts so far
+    last = pr.iteration;
   };
-  ASSERT_TRUE(Solve(p, control).ok());
+  absl::StatusOr<Kernel> k = Solve(p, control);
+  ASSERT_TRUE(k.ok()) << k.status();
   ASSERT_EQ(seen.size(), 2u);
   EXPECT_EQ(seen[0], std::make_pair(0u, std::string("coupled_integrators_1")));
   EXPECT_EQ(seen[1], std::make_pair(1u, std::string("coupled_integrators_2")));
-  // A composite takes no resume.
-  const Kernel done = MustSolve(p);
-  EXPECT_EQ(Solve(p, {}, &done).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(last, k->stats.iterations);
+  // A single game's checkpoint does not resume a composite.
+  const Kernel single = MustSolve(MustBuild(PartJson(1, 21, "INNER")));
+  absl::Status s = Solve(p, {}, &single).status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("the checkpoint is a single game's"), std::string::npos) << s;
+}
+
+// Interrupted in its second part, a composite is a checkpoint of the parts done and the
+// iterate (written and read as a file); resumed, it reaches the uninterrupted kernel exactly.
+TEST(CompositeTest, InterruptedCheckpointResumesToTheSameKernel) {
+  Problem p = MustBuild(CompositeJson(InnerPair()));
+  const Kernel& whole = InnerComposite();
+  std::atomic<bool> stop{false};
+  int checkpoints = 0;
+  SolveControl control;
+  control.stop = &stop;
+  control.on_progress = [&](const Progress& pr) {
+    if (pr.part == 1 && pr.iteration >= whole.composite->parts[0].kernel.stats.iterations + 3) {
+      stop = true;
+    }
+  };
+  control.checkpoint_seconds = 1e-9;  // after every sweep
+  control.on_checkpoint = [&](const Kernel& cp) {
+    ++checkpoints;
+    ASSERT_NE(cp.composite, nullptr);
+    EXPECT_FALSE(cp.complete);
+    EXPECT_EQ(cp.stats.soundness, Soundness::kNone);
+    EXPECT_NE(cp.stats.soundness_note.find("a checkpoint"), std::string::npos);
+  };
+  absl::StatusOr<Kernel> cut = Solve(p, control);
+  ASSERT_TRUE(cut.ok()) << cut.status();
+  EXPECT_GT(checkpoints, 3);
+  EXPECT_FALSE(cut->complete);
+  ASSERT_EQ(cut->composite->parts.size(), 2u);
+  EXPECT_TRUE(cut->composite->parts[0].kernel.complete);
+  EXPECT_FALSE(cut->composite->parts[1].kernel.complete);
+  EXPECT_NE(cut->stats.soundness_note.find("1 of 2 parts solved"), std::string::npos)
+      << cut->stats.soundness_note;
+  const fs::path path =
+      fs::temp_directory_path() / ("viab_composite_cp_" + std::to_string(getpid()) + ".h5");
+  ASSERT_TRUE(WriteKernel(*cut, path.string()).ok());
+  absl::StatusOr<Kernel> read = ReadKernel(path.string());
+  fs::remove(path);
+  ASSERT_TRUE(read.ok()) << read.status();
+  absl::StatusOr<Kernel> resumed = Solve(p, {}, &*read);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_TRUE(resumed->complete);
+  EXPECT_EQ(resumed->stats.soundness, Soundness::kInner) << resumed->stats.soundness_note;
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(resumed->composite->parts[i].kernel.values, whole.composite->parts[i].kernel.values);
+  }
+  // A checkpoint of other parts is refused, naming the part.
+  Problem other =
+      MustBuild(CompositeJson(PartJson(1, 81, "INNER") + ", " + PartJson(2, 61, "INNER")));
+  const absl::Status refused = Solve(other, {}, &*read).status();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.message().find(
+                "parts[1] (coupled_integrators_2): resume: checkpoint has another grid"),
+            std::string::npos)
+      << refused;
 }
 
 TEST(CompositeTest, LabelNeedsEveryPartInnerAndCoupledOverTheOthersBox) {
