@@ -477,6 +477,10 @@ absl::Status BuildParts(const viab::v1::ProblemSpec& spec, const ModelRegistry& 
     if (part_spec.parts_size() > 0) {
       return InvalidArgumentError(StrCat(field, ".parts: a part has no parts of its own"));
     }
+    if (part_spec.has_verify()) {
+      return InvalidArgumentError(StrCat(
+          field, ".verify: a part is not verified inside a composite (solve its spec alone)"));
+    }
     viab::v1::SolverOptions* o = part_spec.mutable_solver();
     if (o->threads() == 0) o->set_threads(spec.solver().threads());
     if (o->memory_budget_mib() == 0) o->set_memory_budget_mib(spec.solver().memory_budget_mib());
@@ -534,6 +538,22 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
   if (spec.name().size() > kMaxSpecNameBytes) {
     return InvalidArgumentError(
         StrCat("name: ", spec.name().size(), " bytes, over the limit of ", kMaxSpecNameBytes));
+  }
+  if (spec.has_verify()) {
+    const viab::v1::VerifySpec& v = spec.verify();
+    if (v.samples() < 1 || v.samples() > 10'000'000) {
+      return InvalidArgumentError(
+          StrCat("verify.samples: must be in [1, 10000000] starts per class, got ", v.samples()));
+    }
+    if (!std::isfinite(v.horizon_s()) || v.horizon_s() < 0) {
+      return InvalidArgumentError(
+          StrCat("verify.horizon_s: must be finite and >= 0 s (0: 100 s), got ", v.horizon_s()));
+    }
+    // VerifyKernel draws its starts among one grid's nodes: a composite has none of its own.
+    if (spec.parts_size() > 0) {
+      return InvalidArgumentError(
+          "verify: a composite kernel (parts) is not verified yet: verify each part's own spec");
+    }
   }
   p.spec = spec;
   p.name = spec.name();
