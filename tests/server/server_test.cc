@@ -701,6 +701,22 @@ TEST_F(ServerApi, SolvesAndServesACompositeKernel) {
       EXPECT_DOUBLE_EQ(slice->values(iy * slice->x_size() + ix), local->Value(x));
     }
   }
+  // A flight under the whole game's model: V along it is the composite's.
+  v1::RolloutRequest q;
+  q.set_kernel("composite");
+  const std::vector<double> start = {0.0, 0.0, 0.0, 0.0};
+  q.mutable_start()->mutable_x()->Add(start.begin(), start.end());
+  q.set_horizon_s(2);
+  q.set_tau_s(0.1);
+  absl::StatusOr<v1::RolloutResponse> f = client_->Rollout(q);
+  ASSERT_TRUE(f.ok()) << f.status();
+  ASSERT_GT(f->samples_size(), 10);
+  for (const auto& sample : f->samples()) {
+    ASSERT_EQ(sample.state_size(), 4);
+    ASSERT_EQ(sample.command_size(), 2);
+    std::vector<double> x(sample.state().begin(), sample.state().end());
+    EXPECT_DOUBLE_EQ(sample.value(), local->Value(x));
+  }
   std::filesystem::remove(*store_ + "/composite.h5");
 }
 

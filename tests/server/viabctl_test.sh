@@ -127,6 +127,17 @@ grep -q '^time=[0-9T:.-]*Z level=[a-z]* event=audit ' "$work/viabd.log" || fail 
 # Queries are not audited (they need no token).
 grep 'event=audit ' "$work/viabd.log" | grep -q 'KernelService/Value' && fail "a query was audited"
 [ "$(grep -c 'event=audit ' "$work/viabd.log")" = 8 ] || fail "expected 8 audit lines: $(grep 'event=audit ' "$work/viabd.log")"
+# A composite spec (two INNER sub-games): info lists the parts; value and feedback over the
+# whole game's axes and controls.
+ctl --token tok solve "$src/examples/coupled_integrators_composite.json" --name composite --wait >"$work/out" 2>/dev/null
+grep -q "SUCCEEDED" "$work/out" || fail "composite solve: $(cat "$work/out")"
+ctl info composite >"$work/info"
+grep -q "parts      2, V the largest of their values" "$work/info" || fail "info: parts: $(cat "$work/info")"
+grep -q "\[1\] second: model coupled_integrators_2 on x2 \[-1, 1\] 81 x y2 \[-1, 1\] 81 = 6561 nodes; inner, soundness inner" \
+  "$work/info" || fail "info: part 1: $(cat "$work/info")"
+ctl --json info composite | grep -q '"model":"coupled_integrators_1"' || fail "info --json: parts"
+ctl value composite --at x1=0 --at y1=0 --at x2=0 --at y2=0 | grep -q "inside the kernel" || fail "composite value"
+ctl --json feedback composite --at x1=0 --at y1=0 --at x2=0.3 --at y2=0.2 | grep -q '"u": \[' || fail "composite feedback"
 
 # delete-job: a finished job's row goes (token), its kernel stays; then it is unknown.
 expect_error UNAUTHENTICATED delete-job 1
