@@ -353,6 +353,29 @@ TEST(CompositeTest, FileRoundTripKeepsPartsAndValues) {
   fs::remove_all(dir);
 }
 
+// The whole 4-state game's OUTER kernel contains every true-kernel node, and the inner
+// composite's viable set lies inside the true kernel: no node of the OUTER grid may be viable for
+// the composite and outside OUTER (a cross-check of the label "inner" against the whole game).
+TEST(CompositeTest, TheWholeGamesOuterKernelContainsTheInnerProduct) {
+  const Kernel& k = InnerComposite();
+  std::string whole = absl::StrReplaceAll(
+      CompositeJson("{}"),
+      {{R"("nodes": 11)", R"("nodes": 25)"}, {R"("count": 3)", R"("count": 5)"}});
+  whole = absl::StrReplaceAll(whole, {{R"("parts": [{}])", R"("solver": {"algorithm": "OUTER"})"}});
+  const Kernel outer = MustSolve(MustBuild(whole));
+  ASSERT_EQ(outer.stats.soundness, Soundness::kOuter) << outer.stats.soundness_note;
+  std::vector<double> x(4);
+  int64_t inner_nodes = 0, outside_outer = 0;
+  for (int64_t node = 0; node < outer.grid.size(); ++node) {
+    outer.grid.Coordinates(node, absl::MakeSpan(x));
+    if (k.Value(x) > 0) continue;
+    ++inner_nodes;
+    outside_outer += outer.values[node] > 0;
+  }
+  EXPECT_GT(inner_nodes, outer.grid.size() / 20);
+  EXPECT_EQ(outside_outer, 0);
+}
+
 TEST(CompositeTest, FeedbackUsesTheWholeGameAndSlicesTheWholeBox) {
   const Kernel& k = InnerComposite();
   absl::StatusOr<std::unique_ptr<Dynamics>> whole = ExampleModels().Create(k.model, k.parameters);
