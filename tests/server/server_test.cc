@@ -971,6 +971,69 @@ TEST(ServerLifecycle, LoadWhileSolvingKillNineRestartAndDrain) {
   std::filesystem::remove_all(store);
 }
 
+// A composite job stopped by SIGTERM in its second part: viabd checkpoints the parts done and the
+// iterate, and after the restart the job resumes there and finishes with the kernel a solve
+// without interruption gives, value for value.
+TEST(ServerLifecycle, ACompositeJobResumesInItsSecondPart) {
+  const std::string store = testing::TempDir("composite_life");
+  auto server = std::make_unique<ServerProcess>(
+      store, std::vector<std::string>{"--token", kToken, "--threads", "1"});
+  ASSERT_TRUE(server->Start()) << server->Log();
+  auto c = Connect(server->target(), kToken);
+  absl::StatusOr<v1::ProblemSpec> spec = ParseSpecJson(testing::ReadFile(
+      std::string(VIAB_SOURCE_DIR) + "/examples/coupled_integrators_composite.json"));
+  ASSERT_TRUE(spec.ok()) << spec.status();
+  for (v1::ProblemSpec& part : *spec->mutable_parts()) {  // eq. (9), long enough to stop in
+    v1::SolverOptions* o = part.mutable_solver();
+    o->set_algorithm(v1::UPWIND);
+    o->set_max_iterations(2500);
+    o->set_tolerance(1e-12);
+    o->set_acceleration(v1::NO_ACCELERATION);
+    for (v1::Axis& a : *part.mutable_axes()) a.set_nodes(141);
+  }
+  auto job = c->SubmitSolve(*spec, "cjob");
+  ASSERT_TRUE(job.ok()) << job.status();
+  const std::string id = job->id();
+  v1::Job second = WaitFor(
+      *c, id,
+      [](const v1::Job& j) {
+        return j.progress().part() == 1 || j.state() != v1::RUNNING && j.state() != v1::QUEUED;
+      },
+      60);
+  ASSERT_EQ(second.state(), v1::RUNNING) << second.error();
+  ASSERT_EQ(second.progress().parts(), 2u);
+  EXPECT_EQ(second.progress().part_model(), "coupled_integrators_2");
+  EXPECT_EQ(server->Kill(SIGTERM), 0) << server->Log();
+  EXPECT_NE(server->Log().find("checkpointed at iteration"), std::string::npos) << server->Log();
+  absl::StatusOr<Kernel> cp = ReadKernel(store + "/.jobs/" + id + ".checkpoint.h5");
+  ASSERT_TRUE(cp.ok()) << cp.status();
+  ASSERT_NE(cp->composite, nullptr);
+  ASSERT_EQ(cp->composite->parts.size(), 2u);
+  EXPECT_TRUE(cp->composite->parts[0].kernel.complete);
+  EXPECT_FALSE(cp->composite->parts[1].kernel.complete);
+
+  ASSERT_TRUE(server->Start()) << server->Log();
+  c = Connect(server->target(), kToken);
+  v1::Job end = WaitFor(
+      *c, id,
+      [](const v1::Job& j) { return j.state() == v1::SUCCEEDED || j.state() == v1::FAILED; }, 60);
+  ASSERT_EQ(end.state(), v1::SUCCEEDED) << end.error() << server->Log();
+  EXPECT_NE(server->Log().find("job " + id + " resumes from"), std::string::npos) << server->Log();
+  absl::StatusOr<Kernel> served = ReadKernel(store + "/cjob.h5");
+  ASSERT_TRUE(served.ok()) << served.status();
+  spec->mutable_solver()->set_threads(1);
+  Problem p = testing::MustBuild(SpecToJson(*spec));
+  absl::StatusOr<Kernel> local = Solve(p);
+  ASSERT_TRUE(local.ok()) << local.status();
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(served->composite->parts[i].kernel.values, local->composite->parts[i].kernel.values)
+        << "part " << i;
+    EXPECT_EQ(served->composite->parts[i].kernel.stats.iterations, 2500u);
+  }
+  EXPECT_EQ(server->Kill(SIGTERM), 0);
+  std::filesystem::remove_all(store);
+}
+
 // TLS with a self-signed certificate for 127.0.0.1: a client that trusts it gets answers,
 // a plaintext client gets none.
 TEST(ServerTls, ServesOverTlsWithTheConfiguredCertificate) {

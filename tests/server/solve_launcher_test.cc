@@ -39,6 +39,19 @@ TEST(ProgressLine, ToleratesTagsAndNewKeys) {
   EXPECT_DOUBLE_EQ(p.eta_seconds, -1);
 }
 
+TEST(ProgressLine, ReadsACompositesPart) {
+  Progress p;
+  ASSERT_TRUE(ParseProgressLine(
+      "progress iteration=90 max_iterations=0 residual=0 tolerance=1e-06 kernel_fraction=0.38 "
+      "kernel_nodes=2500 elapsed_s=0.1 eta_s=-1 fraction_done=-1 sweeps_per_s=900 part=1 parts=2 "
+      "part_model=coupled_integrators_2",
+      &p));
+  EXPECT_EQ(p.iteration, 90u);
+  EXPECT_EQ(p.part, 1u);
+  EXPECT_EQ(p.parts, 2u);
+  EXPECT_EQ(p.part_model, "coupled_integrators_2");
+}
+
 TEST(ProgressLine, RefusesOtherLines) {
   Progress p;
   p.iteration = 42;
