@@ -467,18 +467,13 @@ int RunSlice(const std::string& path, const std::string& x_axis, const std::stri
 // How the solve went, sweep by sweep: whether the residual still falls geometrically and
 // whether the kernel has settled (the first-order scheme leaks: docs/solver.md, "When to
 // stop") are read off this picture rather than off the last numbers.
-int RunHistory(const std::string& path, const std::string& out) {
-  absl::StatusOr<Kernel> k = ReadKernel(path);
-  if (!k.ok()) return Fail(k.status());
-  const std::vector<double>& residual = k->stats.residual_history;
-  const std::vector<int64_t>& kernel = k->stats.kernel_history;
-  if (residual.empty()) {
-    return Fail(absl::FailedPreconditionError(
-        absl::StrCat(path, ": no sweep history (a kernel written before any sweep)")));
-  }
+// One kernel's residual and kernel-size panels (`label` names a composite's part).
+std::vector<plot::Panel> HistoryPanels(const Kernel& k, const std::string& label) {
+  const std::vector<double>& residual = k.stats.residual_history;
+  const std::vector<int64_t>& kernel = k.stats.kernel_history;
   plot::Panel r{
       "residual: max |V_l+1 - V_l| per 0.01 s of pseudo-time", "sweep", "log10 residual", {}, {}};
-  if (k->stats.tolerance > 0) r.reference_lines.push_back(std::log10(k->stats.tolerance));
+  if (k.stats.tolerance > 0) r.reference_lines.push_back(std::log10(k.stats.tolerance));
   plot::Series rs;
   rs.color = {0.1, 0.3, 0.8};
   for (size_t i = 0; i < residual.size(); ++i) {
@@ -490,16 +485,41 @@ int RunHistory(const std::string& path, const std::string& out) {
   plot::Panel kp{"kernel: nodes with V <= 0", "sweep", "% of the grid", {}, {0}};
   plot::Series ks;
   ks.color = {0.8, 0.2, 0.1};
-  const double nodes = static_cast<double>(k->grid.size());
+  const double nodes = static_cast<double>(k.grid.size());
   for (size_t i = 0; i < kernel.size(); ++i) {
     ks.x.push_back(static_cast<double>(i + 1));
     ks.y.push_back(100.0 * static_cast<double>(kernel[i]) / nodes);
   }
   kp.series.push_back(ks);
-  r.title = absl::StrCat(k->model, ", ", k->grid.size(), " nodes: ", r.title, " (grey: tolerance)");
-  absl::Status s = plot::WritePanelsPng({r, kp}, out);
+  r.title =
+      absl::StrCat(label, k.model, ", ", k.grid.size(), " nodes: ", r.title, " (grey: tolerance)");
+  return {r, kp};
+}
+
+int RunHistory(const std::string& path, const std::string& out) {
+  absl::StatusOr<Kernel> k = ReadKernel(path);
+  if (!k.ok()) return Fail(k.status());
+  // A composite's sweeps are its parts': two panels per part.
+  std::vector<std::pair<const Kernel*, std::string>> games = {{&*k, ""}};
+  if (k->composite != nullptr) {
+    games.clear();
+    for (size_t i = 0; i < k->composite->parts.size(); ++i) {
+      games.push_back({&k->composite->parts[i].kernel, absl::StrCat("part ", i, ": ")});
+    }
+  }
+  std::vector<plot::Panel> panels;
+  size_t sweeps = 0;
+  for (const auto& [game, label] : games) {
+    if (game->stats.residual_history.empty()) {
+      return Fail(absl::FailedPreconditionError(
+          absl::StrCat(path, ": ", label, "no sweep history (a kernel written before any sweep)")));
+    }
+    sweeps += game->stats.residual_history.size();
+    for (plot::Panel& p : HistoryPanels(*game, label)) panels.push_back(std::move(p));
+  }
+  absl::Status s = plot::WritePanelsPng(panels, out);
   if (!s.ok()) return Fail(s);
-  std::printf("written %s (%zu sweeps, stopped: %s)\n", out.c_str(), residual.size(),
+  std::printf("written %s (%zu sweeps, stopped: %s)\n", out.c_str(), sweeps,
               StopReasonName(k->stats.stop_reason));
   return 0;
 }
@@ -540,6 +560,8 @@ int RunValue(const std::string& path, const std::vector<std::string>& at) {
 // The constants behind an OUTER or INNER solve of a spec, before any work: the model's bounds
 // (declared or estimated), delta, the margins and the windows in cells, so that a user can
 // see which axis makes a kernel loose or empty and pick a grid or a delta.
+void PrintGeometry(const Problem& problem);
+
 int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
   absl::StatusOr<std::string> json = base::ReadFile(spec_path);
   if (!json.ok()) return Fail(json.status());
@@ -552,15 +574,36 @@ int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
     return Fail(absl::Status(problem.status().code(),
                              absl::StrCat(spec_path, ": ", problem.status().message())));
   }
-  if (problem->settings.algorithm == AlgorithmKind::kUpwind) {
-    return Fail(absl::InvalidArgumentError(
-        absl::StrCat(spec_path, ": solver.algorithm: geometry is for OUTER and INNER")));
+  // A composite: each part's geometry in turn.
+  std::vector<std::pair<const Problem*, std::string>> games = {{&*problem, ""}};
+  if (!problem->parts.empty()) {
+    games.clear();
+    for (size_t i = 0; i < problem->parts.size(); ++i) {
+      games.push_back({&problem->parts[i], absl::StrCat("parts[", i, "].")});
+    }
   }
+  for (size_t i = 0; i < games.size(); ++i) {
+    if (games[i].first->settings.algorithm == AlgorithmKind::kUpwind) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          spec_path, ": ", games[i].second, "solver.algorithm: geometry is for OUTER and INNER")));
+    }
+  }
+  for (size_t i = 0; i < games.size(); ++i) {
+    if (games.size() > 1) {
+      std::printf("%spart %zu: %s\n", i ? "\n" : "", i, games[i].first->model_name.c_str());
+    }
+    PrintGeometry(*games[i].first);
+  }
+  return 0;
+}
+
+// The constants of one OUTER or INNER problem (RunGeometry).
+void PrintGeometry(const Problem& problem) {
   const double fixed =
-      problem->settings.time_step == TimeStepKind::kFixed ? problem->settings.fixed_delta : 0.0;
-  const KernelGeometry g = ComputeKernelGeometry(*problem, fixed);
-  const bool outer = problem->settings.algorithm == AlgorithmKind::kOuter;
-  const Grid& grid = problem->grid;
+      problem.settings.time_step == TimeStepKind::kFixed ? problem.settings.fixed_delta : 0.0;
+  const KernelGeometry g = ComputeKernelGeometry(problem, fixed);
+  const bool outer = problem.settings.algorithm == AlgorithmKind::kOuter;
+  const Grid& grid = problem.grid;
   std::printf("%s kernel, bounds %s, delta %.4g s%s\n", outer ? "outer" : "inner",
               g.bounds.source.c_str(), g.delta, fixed > 0 ? " (fixed)" : " (preset)");
   std::printf("%-10s %10s %10s %12s %12s %10s %10s %8s\n", "axis", "h", "M", "sum L h/2",
@@ -585,7 +628,6 @@ int RunGeometry(const std::string& spec_path, const ModelRegistry& models) {
       "(units: the axis' per second; margin, excess (the margin less an interval control's "
       "own half-width) and motion = M delta / h in cells; a node whose motion is under its "
       "window on every axis cannot leave an outer kernel)\n");
-  return 0;
 }
 
 int RunModels(const ModelRegistry& models) {

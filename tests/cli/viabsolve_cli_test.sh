@@ -90,6 +90,10 @@ check "composite: the origin is inside" contains "$tmp/ci_v.out" "inside the ker
 check "composite: one part outside is outside" contains "$tmp/ci_v2.out" "outside the kernel"
 "$bin" slice "$tmp/ci.h5" --x x1 --y x2 -o "$tmp/ci.png" >/dev/null
 check "composite: slice writes a PNG" test "$(head -c 4 "$tmp/ci.png" | tail -c 3)" = "PNG"
+"$bin" history "$tmp/ci.h5" -o "$tmp/ci_hist.png" >"$tmp/ci_hist.out"
+check "composite: history plots the parts' sweeps" contains "$tmp/ci_hist.out" "stopped: fixed_point"
+"$bin" geometry "$src/examples/coupled_integrators_composite.json" >"$tmp/ci_geo.out"
+check "composite: geometry per part" contains "$tmp/ci_geo.out" "part 1: coupled_integrators_2"
 /usr/bin/python3 - "$tmp/ci.h5" <<'PY'
 import sys, h5py, numpy as np
 with h5py.File(sys.argv[1]) as f:  # docs/kernel-format.md, "Composite kernels"
