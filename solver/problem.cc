@@ -469,6 +469,13 @@ absl::Status BuildParts(const viab::v1::ProblemSpec& spec, const ModelRegistry& 
         "solver: a composite's whole game takes only threads and memory_budget_mib (each part "
         "says how it is solved in parts[i].solver)");
   }
+  // The parts' product lives in the whole box; a model constraint of the whole game would cut
+  // it further, unseen by any part.
+  if (whole.model_constraint) {
+    return InvalidArgumentError(
+        "constraint: a composite's whole game is constrained to its box (BOX); a part may take "
+        "its own model's constraint (parts[i].constraint)");
+  }
   const Grid& grid = whole.grid;
   std::vector<int> owner(static_cast<size_t>(grid.dims()), -1);
   for (int i = 0; i < spec.parts_size(); ++i) {

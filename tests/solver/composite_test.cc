@@ -7,7 +7,9 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "absl/strings/str_format.h"
@@ -128,6 +130,17 @@ TEST(CompositeSpecTest, ErrorsNameTheField) {
                 InnerPair(), {{R"("name": "u1", "lower": -1)", R"("name": "u1", "lower": 2)"}})))
           .find("parts[0].controls"),
       std::string::npos);
+  // The whole game is its box: a model constraint there would cut the product unseen.
+  std::ifstream in(std::string(VIAB_EXAMPLES_DIR) + "/air3d.json");
+  std::stringstream air3d;
+  air3d << in.rdbuf();
+  absl::StatusOr<viab::v1::ProblemSpec> constrained = ParseSpecJson(air3d.str());
+  ASSERT_TRUE(constrained.ok());
+  constrained->clear_solver();  // (its own constraint is MODEL already)
+  *constrained->add_parts() = *ParseSpecJson(PartJson(2, 21, "INNER"));
+  EXPECT_NE(std::string(BuildProblem(*constrained, ExampleModels()).status().message())
+                .find("constraint: a composite's whole game is constrained to its box"),
+            std::string::npos);
   // The threads pass down to the parts.
   Problem p = MustBuild(CompositeJson(InnerPair(), R"(, "solver": {"threads": 1})"));
   ASSERT_EQ(p.parts.size(), 2u);
