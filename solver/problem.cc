@@ -192,9 +192,10 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
   if (problem.settings.algorithm != AlgorithmKind::kUpwind) {
     // The iterate, its filtered copy, and one byte per tabulated column (estimated as 8 per
     // node: the aircraft's 45 columns over its 10 chi_K nodes are 4.5).
-    // Node-local windows (INNER): a filtered copy per further window class, each column's
-    // own window while the classes are chosen, and a class byte per (row, control).
-    return n * (problem.settings.local_bounds ? 16 + 4 * (kLocalWindowClasses - 1) + 12 : 16);
+    // Node-local windows (INNER): a filtered copy per further window class that some node
+    // reads (at least one, at most kLocalWindowClasses - 1), each column's own window while
+    // the classes are chosen, and a class byte per (row, control).
+    return n * (problem.settings.local_bounds ? 16 + 4 + 12 : 16);
   }
   const bool reference = problem.settings.scheme == SchemeKind::kReference;
   // reference: two double arrays (Jacobi) + g; fast: one float array (+ g for MODEL, and a
@@ -468,6 +469,13 @@ absl::Status BuildParts(const viab::v1::ProblemSpec& spec, const ModelRegistry& 
     return InvalidArgumentError(
         "solver: a composite's whole game takes only threads and memory_budget_mib (each part "
         "says how it is solved in parts[i].solver)");
+  }
+  // The parts' product lives in the whole box; a model constraint of the whole game would cut
+  // it further, unseen by any part.
+  if (whole.model_constraint) {
+    return InvalidArgumentError(
+        "constraint: a composite's whole game is constrained to its box (BOX); a part may take "
+        "its own model's constraint (parts[i].constraint)");
   }
   const Grid& grid = whole.grid;
   std::vector<int> owner(static_cast<size_t>(grid.dims()), -1);
