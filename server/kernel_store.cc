@@ -61,6 +61,9 @@ absl::StatusOr<std::shared_ptr<LoadedKernel>> LoadMutable(const std::string& nam
                                                           const std::string& path,
                                                           const ModelRegistry& registry) {
   ASSIGN_OR_RETURN(Kernel kernel, ReadKernel(path));
+  if (absl::Status s = AttachPartModels(kernel, registry); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat(path, ": ", s.message()));
+  }
   auto loaded = std::make_shared<LoadedKernel>();
   loaded->name = name;
   loaded->path = path;

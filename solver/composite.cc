@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "solver/discriminating_scheme.h"
 #include "solver/slice.h"
 
 namespace viab {
@@ -119,6 +120,93 @@ double CompositeValue(const CompositeParts& composite, absl::Span<const double> 
   return v;
 }
 
+absl::Status AttachPartModels(Kernel& kernel, const ModelRegistry& registry) {
+  if (kernel.composite == nullptr) return absl::OkStatus();
+  auto parts = std::make_shared<CompositeParts>(*kernel.composite);
+  for (size_t i = 0; i < parts->parts.size(); ++i) {
+    KernelPart& part = parts->parts[i];
+    absl::StatusOr<std::unique_ptr<Dynamics>> model =
+        registry.Create(part.kernel.model, part.kernel.parameters);
+    if (!model.ok()) {
+      return absl::Status(model.status().code(),
+                          StrCat("parts[", i, "]: model: ", model.status().message()));
+    }
+    if ((*model)->states().size() != part.axes.size()) {
+      return absl::DataLossError(StrCat("parts[", i, "]: model ", part.kernel.model, " has ",
+                                        (*model)->states().size(), " states, the part ",
+                                        part.axes.size(), " axes"));
+    }
+    part.model = std::shared_ptr<const Dynamics>(*std::move(model));
+  }
+  kernel.composite = std::move(parts);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<CompositeCertifiedChoice> CompositeCertified(const Kernel& kernel,
+                                                            absl::Span<const double> x) {
+  const auto refused = [](const std::string& why) {
+    return absl::FailedPreconditionError(StrCat("policy.rule CERTIFIED: ", why));
+  };
+  if (kernel.composite == nullptr) return refused("not a composite kernel");
+  if (kernel.stats.soundness != Soundness::kInner) {
+    return refused(StrCat("the composite is not inner (", kernel.stats.soundness_note,
+                          "): its parts' strategies certify nothing for the whole game"));
+  }
+  const std::vector<KernelPart>& parts = kernel.composite->parts;
+  const double delta = parts[0].kernel.stats.delta_min;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const SolveStats& s = parts[i].kernel.stats;
+    if (s.delta_min != delta || s.delta_max != delta) {
+      return refused(StrCat("the parts' deltas differ (parts[0] ", delta, " s, parts[", i, "] ",
+                            s.delta_min,
+                            " s): one command held for one delta certifies only "
+                            "parts solved with the same one (parts[i].solver.fixed_delta_s)"));
+    }
+  }
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].model == nullptr) return refused(StrCat("parts[", i, "]'s model is not loaded"));
+  }
+  const int nu = kernel.controls.components();
+  CompositeCertifiedChoice out;
+  out.u.assign(static_cast<size_t>(nu), 0.0);
+  std::vector<bool> set(static_cast<size_t>(nu), false);
+  out.reached = -std::numeric_limits<double>::infinity();
+  double y[kMaxStates];
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const KernelPart& part = parts[i];
+    absl::StatusOr<std::shared_ptr<const CertifiedStrategy>> strategy =
+        CertifiedStrategy::Of(part.kernel, *part.model);
+    if (!strategy.ok()) {
+      return absl::Status(strategy.status().code(),
+                          StrCat("parts[", i, "]: ", strategy.status().message()));
+    }
+    for (size_t j = 0; j < part.axes.size(); ++j) y[j] = x[part.axes[j]];
+    const CertifiedStrategy::Choice c =
+        (*strategy)->At(*part.model, part.kernel.values, absl::MakeConstSpan(y, part.axes.size()));
+    out.reached = std::max(out.reached, c.choice.reached);
+    for (size_t j = 0; j < part.kernel.control_variables.size(); ++j) {
+      const int w = Find(kernel.control_variables, part.kernel.control_variables[j].name);
+      if (w < 0) {
+        return refused(StrCat("parts[", i, "]'s control ", part.kernel.control_variables[j].name,
+                              " is no control of the whole game"));
+      }
+      out.u[w] = c.u[j];
+      set[w] = true;
+    }
+  }
+  for (int w = 0; w < nu; ++w) {
+    if (set[w]) continue;
+    const std::vector<double>& only = kernel.controls.values(w);
+    if (only.size() != 1 || IsHold(only[0])) {
+      return refused(StrCat("the whole game's control ", kernel.control_variables[w].name,
+                            " belongs to no part and has ", only.size(),
+                            " candidates (give it one value)"));
+    }
+    out.u[w] = only[0];
+  }
+  return out;
+}
+
 void ValueRange(const Kernel& kernel, float* lo, float* hi) {
   *lo = 0;
   *hi = 0;
@@ -228,7 +316,7 @@ absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<K
                            "; ", AlgorithmName(p.algorithm), ", ", SoundnessName(p.soundness), ", ",
                            kernels[i].grid.size(), " nodes, ", 100 * p.kernel_fraction,
                            " % viable)"));
-    composite->parts.push_back({std::move(kernels[i]), *std::move(axes)});
+    composite->parts.push_back({std::move(kernels[i]), *std::move(axes), nullptr});
   }
   // Each part stops for its own reason; the composite is as finished as its least one.
   s.stop_reason = StopReason::kFixedPoint;

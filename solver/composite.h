@@ -8,6 +8,7 @@
 #define VIAB_SOLVER_COMPOSITE_H_
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,8 @@ namespace viab {
 struct KernelPart {
   Kernel kernel;          // the part's own kernel: its model, grid, values and stats
   std::vector<int> axes;  // axes[j]: the whole game's axis of the part's axis j
+  // The part's dynamics, for its certified strategy (null until AttachPartModels).
+  std::shared_ptr<const Dynamics> model;
 };
 
 struct CompositeParts {
@@ -35,6 +38,23 @@ double CompositeValue(const CompositeParts& composite, absl::Span<const double> 
 // The whole-grid axis of each of the part grid's axes, matched by name; an error names the
 // part's axis that the whole game lacks.
 absl::StatusOr<std::vector<int>> PartAxes(const Grid& whole, const Grid& part);
+
+// Creates each part's model from the registry (what a composite's CERTIFIED feedback needs); a
+// loader that has a registry calls it once, before the kernel is shared. No-op for one game.
+absl::Status AttachPartModels(Kernel& kernel, const ModelRegistry& registry);
+
+// INNER's certified strategy of an inner composite (its label "inner"): each part's certified
+// control at x's components on its axes (CertifiedStrategy, solver/discriminating_scheme.h),
+// put together by control name into the whole game's command; a whole-game control no part
+// owns takes its one candidate. `reached`: the largest V over the cells the parts' commands
+// reach (<= 0: certified). Every part must have the same delta (each choice is held for it),
+// and its model attached; otherwise FAILED_PRECONDITION saying which.
+struct CompositeCertifiedChoice {
+  std::vector<double> u;
+  double reached = 0;
+};
+absl::StatusOr<CompositeCertifiedChoice> CompositeCertified(const Kernel& kernel,
+                                                            absl::Span<const double> x);
 
 // The smallest and largest value over the kernel's nodes; a composite's over the product of
 // its parts' grids (the largest of the parts' minima, the largest maximum). 0, 0 if none.

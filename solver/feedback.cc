@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "solver/composite.h"
 #include "solver/discriminating_scheme.h"
 #include "solver/name_table.h"
 
@@ -481,11 +482,6 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
         " model evaluations, over the limit of ", kMaxFeedbackEvaluations));
   }
 
-  if (p.rule == FeedbackRule::kCertified && kernel.composite != nullptr) {
-    return absl::FailedPreconditionError(
-        "policy.rule CERTIFIED: a composite kernel's parts each certify their own strategy on "
-        "their own axes, which is not served yet; use PLAIN, LOOKAHEAD or SAFETY_FILTER");
-  }
   if (p.rule == FeedbackRule::kCertified && controls != nullptr && controls != &kernel.controls) {
     return absl::InvalidArgumentError(
         "controls: rule certified uses the kernel's own candidates (leave controls empty)");
@@ -514,7 +510,12 @@ absl::StatusOr<FeedbackResult> ComputeFeedback(const Kernel& kernel, const Dynam
   std::vector<double> chosen;
   std::optional<Decision::Ahead> chosen_ahead;  // for eq. (13)'s ties
 
-  if (p.rule == FeedbackRule::kCertified) {
+  if (p.rule == FeedbackRule::kCertified && kernel.composite != nullptr) {
+    ASSIGN_OR_RETURN(CompositeCertifiedChoice c, CompositeCertified(kernel, x));  // each part's
+    chosen = std::move(c.u);
+    r.minmax = c.reached;
+    r.tied_controls = 1;
+  } else if (p.rule == FeedbackRule::kCertified) {
     ASSIGN_OR_RETURN(std::shared_ptr<const CertifiedStrategy> certified,
                      CertifiedStrategy::Of(kernel, model));
     CertifiedStrategy::Choice c = certified->At(model, kernel.values, x);

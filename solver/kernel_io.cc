@@ -839,7 +839,7 @@ absl::Status ReadParts(hid_t f, Kernel& k) {
       }
       owned[w] = true;
     }
-    composite->parts.push_back({*std::move(part), *std::move(axes)});
+    composite->parts.push_back({*std::move(part), *std::move(axes), nullptr});
   }
   k.composite = std::move(composite);
   return absl::OkStatus();

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "solver/composite.h"
 #include "solver/kernel_io.h"
 
 namespace viab::sim {
@@ -37,6 +38,7 @@ absl::StatusOr<std::unique_ptr<LocalKernelOracle>> LocalKernelOracle::FromKernel
                                                    kernel.model, " has ", model->states().size(),
                                                    " states, the grid ", kernel.grid.dims()));
   }
+  RETURN_IF_ERROR(AttachPartModels(kernel, registry));  // a composite's CERTIFIED needs them
   std::string describe = absl::StrCat("kernel '", kernel.name, "'");
   return std::unique_ptr<LocalKernelOracle>(
       new LocalKernelOracle(std::move(kernel), std::move(model), std::move(describe)));

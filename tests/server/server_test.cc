@@ -701,6 +701,29 @@ TEST_F(ServerApi, SolvesAndServesACompositeKernel) {
       EXPECT_DOUBLE_EQ(slice->values(iy * slice->x_size() + ix), local->Value(x));
     }
   }
+  // With the parts on one delta, the store attaches the parts' models and serves CERTIFIED:
+  // each part's own certified command, as the solver gives it.
+  for (v1::ProblemSpec& part : *spec->mutable_parts()) {
+    part.mutable_solver()->set_time_step(v1::FIXED);
+    part.mutable_solver()->set_fixed_delta_s(0.12);
+  }
+  absl::StatusOr<Kernel> fixed = Solve(testing::MustBuild(SpecToJson(*spec)));
+  ASSERT_TRUE(fixed.ok()) << fixed.status();
+  ASSERT_TRUE(WriteKernel(*fixed, *store_ + "/ccert.h5").ok());
+  ASSERT_TRUE(AttachPartModels(*fixed, viab::testing::ExampleModels()).ok());
+  for (int i = 0; i < 100 && !client_->GetKernel("ccert").ok(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  FeedbackPolicy local_certified;
+  local_certified.rule = FeedbackRule::kCertified;
+  const std::vector<double> origin = {0, 0, 0, 0};
+  auto served = client_->Feedback("ccert", {{origin, 0.05, {}, {}, certified}});
+  ASSERT_TRUE(served.ok()) << served.status();
+  auto mine = ComputeFeedback(*fixed, **model, origin, 0.05, nullptr, nullptr, &local_certified);
+  ASSERT_TRUE(mine.ok()) << mine.status();
+  EXPECT_EQ((*served)[0].u, mine->u);
+  EXPECT_LE((*served)[0].minmax, 0);
+  std::filesystem::remove(*store_ + "/ccert.h5");
   // A flight under the whole game's model: V along it is the composite's.
   v1::RolloutRequest q;
   q.set_kernel("composite");
@@ -997,7 +1020,7 @@ TEST(ServerLifecycle, ACompositeJobResumesInItsSecondPart) {
   v1::Job second = WaitFor(
       *c, id,
       [](const v1::Job& j) {
-        return j.progress().part() == 1 || j.state() != v1::RUNNING && j.state() != v1::QUEUED;
+        return j.progress().part() == 1 || (j.state() != v1::RUNNING && j.state() != v1::QUEUED);
       },
       60);
   ASSERT_EQ(second.state(), v1::RUNNING) << second.error();

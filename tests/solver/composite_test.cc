@@ -17,6 +17,7 @@
 #include "gtest/gtest.h"
 #include "solver/feedback.h"
 #include "solver/kernel_io.h"
+#include "solver/rollout.h"
 #include "solver/slice.h"
 #include "solver/solver.h"
 #include "tests/solver/test_specs.h"
@@ -389,6 +390,81 @@ TEST(CompositeTest, TheWholeGamesOuterKernelContainsTheInnerProduct) {
   EXPECT_EQ(outside_outer, 0);
 }
 
+// INNER's certified strategy of an inner composite whose parts share one delta: each part's own
+// certified command on its axes; from viable nodes every reached cell is viable, and flown by
+// RK4 (the command held for delta) against random and held vertex winds, no start leaves.
+TEST(CompositeTest, CertifiedStrategyIsEachPartsAndKeepsTheStateInside) {
+  const std::string fixed =
+      R"("solver": {"algorithm": "INNER", "time_step": "FIXED", "fixed_delta_s": 0.12})";
+  Kernel k = MustSolve(MustBuild(CompositeJson(
+      absl::StrReplaceAll(InnerPair(), {{R"("solver": {"algorithm": "INNER"})", fixed}}))));
+  ASSERT_EQ(k.stats.soundness, Soundness::kInner) << k.stats.soundness_note;
+  absl::StatusOr<std::unique_ptr<Dynamics>> whole = ExampleModels().Create(k.model, k.parameters);
+  ASSERT_TRUE(whole.ok());
+  FeedbackPolicy certified;
+  certified.rule = FeedbackRule::kCertified;
+  const std::vector<double> origin = {0, 0, 0, 0};
+  // Without the parts' models (a kernel not loaded through a registry): refused, by name.
+  absl::StatusOr<FeedbackResult> bare =
+      ComputeFeedback(k, **whole, origin, 0.1, nullptr, nullptr, &certified);
+  EXPECT_NE(bare.status().message().find("parts[0]'s model is not loaded"), std::string::npos)
+      << bare.status();
+  ASSERT_TRUE(AttachPartModels(k, ExampleModels()).ok());
+  const std::vector<KernelPart>& parts = k.composite->parts;
+  // Viable nodes of each part, paired up.
+  std::vector<std::vector<double>> starts;
+  std::mt19937_64 rng(3);
+  std::vector<int64_t> viable[2];
+  for (int i = 0; i < 2; ++i) {
+    for (int64_t n = 0; n < parts[i].kernel.grid.size(); ++n) {
+      if (parts[i].kernel.values[n] <= 0) viable[i].push_back(n);
+    }
+    ASSERT_FALSE(viable[i].empty());
+  }
+  for (int s = 0; s < 40; ++s) {
+    std::vector<double> x(4), y(2);
+    for (int i = 0; i < 2; ++i) {
+      const std::vector<int64_t>& v = viable[i];
+      parts[i].kernel.grid.Coordinates(v[rng() % v.size()], absl::MakeSpan(y));
+      x[parts[i].axes[0]] = y[0];
+      x[parts[i].axes[1]] = y[1];
+    }
+    starts.push_back(x);
+  }
+  for (const std::vector<double>& x : starts) {
+    absl::StatusOr<FeedbackResult> r =
+        ComputeFeedback(k, **whole, x, 0.1, nullptr, nullptr, &certified);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_LE(r->minmax, 0);       // every cell the parts' commands reach is viable
+    for (int i = 0; i < 2; ++i) {  // the whole game's u_i is part i's own certified command
+      const std::vector<double> xi = {x[parts[i].axes[0]], x[parts[i].axes[1]]};
+      absl::StatusOr<FeedbackResult> own =
+          ComputeFeedback(parts[i].kernel, *parts[i].model, xi, 0.1, nullptr, nullptr, &certified);
+      ASSERT_TRUE(own.ok()) << own.status();
+      EXPECT_EQ(r->u[i], own->u[0]);
+    }
+  }
+  int flights = 0;
+  for (const WindStrategy& wind : {WindStrategy{WindKind::kRandomVertices, 0, 0.5, 7},
+                                   WindStrategy{WindKind::kHeldVertex, 3, 1, 1},
+                                   WindStrategy{WindKind::kAdversary, 0, 1, 1}}) {
+    for (size_t s = 0; s < starts.size(); s += 2) {
+      RolloutOptions o;
+      o.horizon = 10;
+      o.policy = certified;
+      o.wind = wind;
+      o.record = false;
+      absl::StatusOr<Rollout> f = Fly(k, **whole, starts[s], o);
+      ASSERT_TRUE(f.ok()) << f.status();
+      EXPECT_DOUBLE_EQ(f->tau, 0.12);
+      EXPECT_FALSE(f->exit.left) << "start " << s << " left through " << ExitFaceName(k, f->exit)
+                                 << " at " << f->exit.time << " s";
+      ++flights;
+    }
+  }
+  EXPECT_EQ(flights, 60);
+}
+
 TEST(CompositeTest, FeedbackUsesTheWholeGameAndSlicesTheWholeBox) {
   const Kernel& k = InnerComposite();
   absl::StatusOr<std::unique_ptr<Dynamics>> whole = ExampleModels().Create(k.model, k.parameters);
@@ -420,8 +496,9 @@ TEST(CompositeTest, FeedbackUsesTheWholeGameAndSlicesTheWholeBox) {
   certified.rule = FeedbackRule::kCertified;
   absl::StatusOr<FeedbackResult> c =
       ComputeFeedback(k, model, x, tau, nullptr, nullptr, &certified);
+  // The parts' preset deltas differ (0.1281 and 0.1286 s): no one hold certifies both.
   EXPECT_EQ(c.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_NE(c.status().message().find("composite"), std::string::npos);
+  EXPECT_NE(c.status().message().find("the parts' deltas differ"), std::string::npos) << c.status();
 
   absl::StatusOr<Slice> s = ExtractSlice(k, "x1", "x2", {{"y1", 0.0}, {"y2", 0.0}});
   ASSERT_TRUE(s.ok()) << s.status();
