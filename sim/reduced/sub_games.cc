@@ -142,6 +142,38 @@ void ReducedSubGame::Evaluate(absl::Span<const double> x, absl::Span<const doubl
   for (size_t r = 0; r < layout_.states.size(); ++r) dx[r] = df[layout_.states[r]];
 }
 
+void ReducedSubGame::EvaluateTable(absl::Span<const double> x,
+                                   absl::Span<const double> control_rows,
+                                   absl::Span<const double> disturbance_rows,
+                                   absl::Span<double> out) const {
+  // Cooperative: the coupling comes with u, so each pair has a 7-state point of its own.
+  if (cooperative_) {
+    Dynamics::EvaluateTable(x, control_rows, disturbance_rows, out);
+    return;
+  }
+  // Adversarial: one 7-state point per disturbance row (its coupling), and the 7-state
+  // model's table over every command there (its forces once per row).
+  const size_t n = layout_.states.size(), nu = controls_.size(), nv = disturbances_.size();
+  const size_t na = control_rows.size() / nu, nb = disturbance_rows.size() / nv;
+  std::vector<double> uf(na * kFullControls, 0.0), df(na * kFullStates);
+  for (size_t a = 0; a < na; ++a) {
+    for (size_t c = 0; c < nu; ++c) {
+      uf[a * kFullControls + layout_.controls[c]] = control_rows[a * nu + c];
+    }
+  }
+  double xf[kFullStates] = {0};
+  for (size_t r = 0; r < n; ++r) xf[layout_.states[r]] = x[r];
+  for (size_t b = 0; b < nb; ++b) {
+    const absl::Span<const double> v = disturbance_rows.subspan(b * nv, nv);
+    for (size_t c = 0; c < layout_.coupling.size(); ++c) xf[layout_.coupling[c]] = v[kWind + c];
+    full_->EvaluateTable(absl::MakeConstSpan(xf), uf, v.subspan(0, kWind), absl::MakeSpan(df));
+    for (size_t a = 0; a < na; ++a) {
+      for (size_t r = 0; r < n; ++r)
+        out[(a * nb + b) * n + r] = df[a * kFullStates + layout_.states[r]];
+    }
+  }
+}
+
 int ReducedSubGame::held_state(int control) const {
   if (control < 0 || control >= static_cast<int>(layout_.controls.size())) return -1;
   const int held = full_->held_state(layout_.controls[control]);

@@ -57,6 +57,11 @@ class ReducedSubGame : public Dynamics {
   const std::vector<Variable>& disturbances() const override { return disturbances_; }
   void Evaluate(absl::Span<const double> x, absl::Span<const double> u, absl::Span<const double> v,
                 absl::Span<double> dx) const override;
+  // Adversarial: the 7-state model's table per disturbance row (the coupling fixes its point),
+  // so its forces once per row, not per pair; cooperative: pair by pair.
+  void EvaluateTable(absl::Span<const double> x, absl::Span<const double> control_rows,
+                     absl::Span<const double> disturbance_rows,
+                     absl::Span<double> out) const override;
   Structure structure() const override { return structure_; }
   // The commands enter affinely (as in the 7-state model); a cooperative coupling does not.
   bool affine_in_controls() const override { return !cooperative_; }

@@ -132,6 +132,10 @@ TEST(SubGamesTest, DeclaredStructureHolds) {
       const absl::Status s = CheckStructure(*g, xl, xh, ul, uh, vl, vh, 300);
       EXPECT_TRUE(s.ok()) << layout.name << (cooperative ? " cooperative: " : " adversarial: ")
                           << s;
+      // Its whole table at once (eq. 12's, the 7-state model's per disturbance row) is
+      // Evaluate's, bit for bit.
+      const absl::Status table = CheckEvaluateTable(*g, BoundsBox{xl, xh, ul, uh, vl, vh}, 100, 4);
+      EXPECT_TRUE(table.ok()) << layout.name << ": " << table;
       // Its exact lags (where it owns the lag and the gain schedule's h and V_K) hold too.
       const absl::Status lags = CheckLinearLags(*g, BoundsBox{xl, xh, ul, uh, vl, vh}, 300);
       EXPECT_TRUE(lags.ok()) << layout.name << ": " << lags;
