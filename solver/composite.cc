@@ -316,7 +316,8 @@ absl::StatusOr<Kernel> MakeCompositeKernel(const Problem& problem, std::vector<K
                            "; ", AlgorithmName(p.algorithm), ", ", SoundnessName(p.soundness), ", ",
                            kernels[i].grid.size(), " nodes, ", 100 * p.kernel_fraction,
                            " % viable)"));
-    composite->parts.push_back({std::move(kernels[i]), *std::move(axes), nullptr});
+    // The part's model as solved: its certified strategy (Verify, CERTIFIED) needs it.
+    composite->parts.push_back({std::move(kernels[i]), *std::move(axes), problem.parts[i].model});
   }
   // Each part stops for its own reason; the composite is as finished as its least one.
   s.stop_reason = StopReason::kFixedPoint;

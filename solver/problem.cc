@@ -557,11 +557,6 @@ absl::StatusOr<Problem> BuildProblem(const viab::v1::ProblemSpec& spec,
       return InvalidArgumentError(
           StrCat("verify.horizon_s: must be finite and >= 0 s (0: 100 s), got ", v.horizon_s()));
     }
-    // VerifyKernel draws its starts among one grid's nodes: a composite has none of its own.
-    if (spec.parts_size() > 0) {
-      return InvalidArgumentError(
-          "verify: a composite kernel (parts) is not verified yet: verify each part's own spec");
-    }
   }
   p.spec = spec;
   p.name = spec.name();

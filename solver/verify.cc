@@ -7,6 +7,7 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
+#include "solver/composite.h"
 #include "solver/rollout.h"
 #include "solver/scheme.h"
 
@@ -49,6 +50,73 @@ std::vector<int64_t> DrawNodes(const Kernel& k, bool viable, int64_t count, std:
   return out;
 }
 
+// The starts of one class as states: a single game's nodes (DrawNodes); a composite's, nodes of
+// the product of its parts' grids (V the largest part value), uniform as well: a viable one is
+// a viable node of every part drawn independently, a non-viable one a uniform product node that
+// some part calls non-viable (rejection). Axes no part owns take a uniform node of the whole grid.
+std::vector<std::vector<double>> DrawStarts(const Kernel& k, bool viable, int64_t count,
+                                            std::mt19937_64& rng) {
+  const int n = k.grid.dims();
+  std::vector<std::vector<double>> out;
+  if (k.composite == nullptr) {
+    for (int64_t node : DrawNodes(k, viable, count, rng)) {
+      out.emplace_back(n);
+      k.grid.Coordinates(node, absl::MakeSpan(out.back()));
+    }
+    return out;
+  }
+  const std::vector<KernelPart>& parts = k.composite->parts;
+  std::vector<bool> owned(static_cast<size_t>(n), false);
+  for (const KernelPart& p : parts) {
+    for (int a : p.axes) owned[a] = true;
+  }
+  auto unowned = [&](std::vector<double>& x) {
+    for (int a = 0; a < n; ++a) {
+      if (owned[a]) continue;
+      const int node = std::uniform_int_distribution<int>(0, k.grid.nodes(a) - 1)(rng);
+      x[a] = k.grid.coordinate(a, node);
+    }
+  };
+  auto place = [&](const KernelPart& p, int64_t node, std::vector<double>& x) {
+    std::vector<double> y(p.axes.size());
+    p.kernel.grid.Coordinates(node, absl::MakeSpan(y));
+    for (size_t j = 0; j < p.axes.size(); ++j) x[p.axes[j]] = y[j];
+  };
+  if (viable) {
+    std::vector<std::vector<int64_t>> nodes;
+    for (const KernelPart& p : parts) {
+      nodes.push_back(DrawNodes(p.kernel, true, count, rng));
+      if (nodes.back().empty()) return out;  // an empty part: an empty product
+    }
+    for (int64_t i = 0; i < count; ++i) {
+      std::vector<double> x(n, 0.0);
+      for (size_t p = 0; p < parts.size(); ++p) place(parts[p], nodes[p][i], x);
+      unowned(x);
+      out.push_back(std::move(x));
+    }
+    return out;
+  }
+  // Non-viable: a product node is non-viable with probability 1 - prod(fractions); none when
+  // every part is viable everywhere.
+  double all_viable = 1;
+  for (const KernelPart& p : parts) all_viable *= p.kernel.stats.kernel_fraction;
+  if (all_viable >= 1) return out;
+  for (int64_t tries = 0; static_cast<int64_t>(out.size()) < count && tries < count * 10000;
+       ++tries) {
+    std::vector<double> x(n, 0.0);
+    bool some_out = false;
+    for (const KernelPart& p : parts) {
+      const int64_t node = std::uniform_int_distribution<int64_t>(0, p.kernel.grid.size() - 1)(rng);
+      some_out = some_out || p.kernel.values[node] > 0;
+      place(p, node, x);
+    }
+    if (!some_out) continue;
+    unowned(x);
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
 }  // namespace
 
 double ClopperPearsonUpper(int64_t k, int64_t n, double level) {
@@ -77,12 +145,6 @@ std::optional<VerifyOptions> SpecVerifyOptions(const Problem& problem) {
 absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& model,
                                           const VerifyOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  // Its starts are drawn among the grid's nodes by value: a composite has no such grid.
-  if (kernel.composite != nullptr) {
-    return absl::UnimplementedError(
-        "verify: a composite kernel (parts) is not verified yet: verify each part's own "
-        "kernel, or fly it with Rollout");
-  }
   if (o.samples <= 0 || o.samples > 10'000'000) {
     return absl::InvalidArgumentError(
         absl::StrCat("samples: must be in [1, 10000000], got ", o.samples));
@@ -104,7 +166,19 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
 
   // The cases: policies x winds.
   std::vector<FeedbackPolicy> policies(1);
-  if (kernel.stats.algorithm == AlgorithmKind::kInner) {
+  bool certified = kernel.stats.algorithm == AlgorithmKind::kInner;
+  std::string no_certified;
+  if (certified && kernel.composite != nullptr) {
+    // Each part's certified command, where the composite has one (inner, one delta).
+    std::vector<double> centre(static_cast<size_t>(kernel.grid.dims()));
+    for (int i = 0; i < kernel.grid.dims(); ++i) {
+      centre[i] = 0.5 * (kernel.grid.axis(i).lower + kernel.grid.axis(i).upper);
+    }
+    absl::Status s = CompositeCertified(kernel, centre).status();
+    certified = s.ok();
+    if (!s.ok()) no_certified = absl::StrCat("; no certified case: ", s.message());
+  }
+  if (certified) {
     policies.emplace_back();
     policies.back().rule = FeedbackRule::kCertified;
   }
@@ -121,6 +195,7 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
   } else {
     v.note = absl::StrCat("held vertices: all ", Q.size(), " disturbance candidate combinations");
   }
+  v.note += no_certified;
   std::vector<WindStrategy> winds = {{WindKind::kAdversary}, {WindKind::kRandomVertices}};
   for (int64_t b : vertices) winds.push_back({WindKind::kHeldVertex, b});
   struct Case {
@@ -138,9 +213,9 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
     }
   }
 
-  const std::vector<int64_t> viable = DrawNodes(kernel, true, o.samples, rng);
-  const std::vector<int64_t> nonviable = DrawNodes(kernel, false, o.samples, rng);
-  std::vector<int64_t> starts = viable;
+  const std::vector<std::vector<double>> viable = DrawStarts(kernel, true, o.samples, rng);
+  const std::vector<std::vector<double>> nonviable = DrawStarts(kernel, false, o.samples, rng);
+  std::vector<std::vector<double>> starts = viable;
   starts.insert(starts.end(), nonviable.begin(), nonviable.end());
   const int64_t num_viable = static_cast<int64_t>(viable.size());
   const int64_t jobs = static_cast<int64_t>(starts.size() * cases.size());
@@ -151,14 +226,12 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
   std::atomic<int64_t> done{0}, decisions{0}, steps{0};
   std::atomic<bool> failed{false};
   absl::Status error;
-  const int n = kernel.grid.dims();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(v.threads)
   for (int64_t job = 0; job < jobs; ++job) {
     if (failed.load()) continue;
     const int64_t s = job / static_cast<int64_t>(cases.size());
     const Case& c = cases[job % cases.size()];
-    std::vector<double> x(n);
-    kernel.grid.Coordinates(starts[s], absl::MakeSpan(x));
+    const std::vector<double>& x = starts[s];
     RolloutOptions ro;
     ro.horizon = o.horizon;
     ro.tau = tau;
@@ -193,7 +266,6 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
   v.decisions = decisions.load();
   v.steps = steps.load();
 
-  std::vector<double> x(n);
   for (int64_t job = 0; job < jobs; ++job) {
     const int64_t s = job / static_cast<int64_t>(cases.size());
     const int ci = static_cast<int>(job % cases.size());
@@ -204,9 +276,8 @@ absl::StatusOr<Verification> VerifyKernel(const Kernel& kernel, const Dynamics& 
       if (!left) continue;
       if (c.leaks == 0 || exit_time[job] < c.first_leak_s) c.first_leak_s = exit_time[job];
       if (c.leaks < kMaxStoredLeaks) {
-        kernel.grid.Coordinates(starts[s], absl::MakeSpan(x));
         RolloutExit e{true, exit_time[job], exit_axis[job], exit_upper[job] != 0};
-        v.leaks.push_back({ci, x, exit_time[job], ExitFaceName(kernel, e)});
+        v.leaks.push_back({ci, starts[s], exit_time[job], ExitFaceName(kernel, e)});
       }
       ++c.leaks;
     } else {

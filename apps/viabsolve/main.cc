@@ -402,6 +402,8 @@ int RunVerify(const std::string& path, const VerifyFlags& flags, const ModelRegi
   }
   absl::StatusOr<std::unique_ptr<Dynamics>> model = models.Create(k->model, k->parameters);
   if (!model.ok()) return Fail(model.status());
+  // A composite's certified case needs its parts' models.
+  if (absl::Status s = AttachPartModels(*k, models); !s.ok()) return Fail(s);
   VerifyOptions o;
   o.samples = flags.samples;
   o.horizon = flags.horizon;

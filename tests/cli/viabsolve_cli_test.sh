@@ -189,9 +189,13 @@ sed 's/"samples": 40/"samples": 0/' "$tmp/verify.json" >"$tmp/verify_bad.json"
 check "a bad verify section exits 2" test $? -eq 2
 check "a bad verify section is named" contains "$tmp/verify_bad.err" "verify.samples: must be in"
 check "nothing written for a bad verify section" test ! -e "$tmp/verify_bad.h5"
+# A composite's verify section: starts on the product of the parts' grids; with the parts on one
+# delta, the certified case flies each part's certified command (no leak).
 /usr/bin/python3 -c "import json; d=json.load(open('$src/examples/coupled_integrators_composite.json')); \
-d['verify']={'samples': 10}; json.dump(d, open('$tmp/verify_composite.json', 'w'))"
-"$bin" "$tmp/verify_composite.json" -o "$tmp/verify_composite.h5" 2>"$tmp/verify_composite.err"
-check "a composite's verify section is refused by name" contains "$tmp/verify_composite.err" "verify: a composite kernel"
+[p['solver'].update(time_step='FIXED', fixed_delta_s=0.12) for p in d['parts']]; \
+d['verify']={'samples': 100, 'horizon_s': 5}; json.dump(d, open('$tmp/verify_composite.json', 'w'))"
+"$bin" "$tmp/verify_composite.json" -o "$tmp/verify_composite.h5" -q >"$tmp/verify_composite.out" 2>&1
+check "a composite's verify section runs" test $? -eq 0
+check "a composite's certified case: no leak" grep -Eq "certified  adversary +100 +0 " "$tmp/verify_composite.out"
 
 checks_summary viabsolve_cli_test

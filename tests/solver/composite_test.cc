@@ -20,6 +20,7 @@
 #include "solver/rollout.h"
 #include "solver/slice.h"
 #include "solver/solver.h"
+#include "solver/verify.h"
 #include "tests/solver/test_specs.h"
 
 namespace viab {
@@ -404,9 +405,14 @@ TEST(CompositeTest, CertifiedStrategyIsEachPartsAndKeepsTheStateInside) {
   FeedbackPolicy certified;
   certified.rule = FeedbackRule::kCertified;
   const std::vector<double> origin = {0, 0, 0, 0};
-  // Without the parts' models (a kernel not loaded through a registry): refused, by name.
+  // Without the parts' models (a kernel read from a file, not yet through a registry): refused,
+  // by name.
+  Kernel bare_kernel = k;
+  auto bare_parts = std::make_shared<CompositeParts>(*k.composite);
+  for (KernelPart& part : bare_parts->parts) part.model = nullptr;
+  bare_kernel.composite = bare_parts;
   absl::StatusOr<FeedbackResult> bare =
-      ComputeFeedback(k, **whole, origin, 0.1, nullptr, nullptr, &certified);
+      ComputeFeedback(bare_kernel, **whole, origin, 0.1, nullptr, nullptr, &certified);
   EXPECT_NE(bare.status().message().find("parts[0]'s model is not loaded"), std::string::npos)
       << bare.status();
   ASSERT_TRUE(AttachPartModels(k, ExampleModels()).ok());
@@ -463,6 +469,29 @@ TEST(CompositeTest, CertifiedStrategyIsEachPartsAndKeepsTheStateInside) {
     }
   }
   EXPECT_EQ(flights, 60);
+
+  // VerifyKernel draws its starts on the product of the parts' grids and flies the certified
+  // case too: no viable start leaks under it.
+  VerifyOptions vo;
+  vo.samples = 60;
+  vo.horizon = 5;
+  vo.threads = 2;
+  absl::StatusOr<Verification> v = VerifyKernel(k, **whole, vo);
+  ASSERT_TRUE(v.ok()) << v.status();
+  int certified_cases = 0;
+  for (const VerifyCase& c : v->cases) {
+    EXPECT_EQ(c.viable_starts, 60) << c.policy << " " << c.wind;
+    EXPECT_EQ(c.nonviable_starts, 60);
+    if (c.policy != "certified") continue;
+    ++certified_cases;
+    EXPECT_EQ(c.leaks, 0) << c.wind;
+  }
+  EXPECT_EQ(certified_cases, 2 + 4);  // adversary, random, the 4 held vertices
+  // The preset deltas differ: no certified case, and the note says why.
+  absl::StatusOr<Verification> preset = VerifyKernel(InnerComposite(), **whole, vo);
+  ASSERT_TRUE(preset.ok()) << preset.status();
+  EXPECT_EQ(preset->cases.size(), 6u);
+  EXPECT_NE(preset->note.find("no certified case"), std::string::npos) << preset->note;
 }
 
 TEST(CompositeTest, FeedbackUsesTheWholeGameAndSlicesTheWholeBox) {
