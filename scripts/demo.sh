@@ -40,6 +40,23 @@ name=reduced_aircraft_demo
 echo "== solving examples/reduced_aircraft_demo.json through the service (OUTER on Table 1's box: under a minute on 2 quiet cores)"
 "$viabctl" --server "$server" --timeout 0 solve examples/reduced_aircraft_demo.json --name "$name" --wait
 "$viabctl" --server "$server" info "$name"
+# The other bracket: INNER_adv, the reduced aircraft as a lateral and a longitudinal sub-game
+# on the trim box with node-local windows (a composite kernel; docs/validation.md). Its product
+# is an inner kernel of the whole game; the OUTER above contains the whole game's kernel.
+inner=reduced_aircraft_inner_trim
+echo "== solving examples/decomposed/composite_inner_trim_demo.json through the service (INNER_adv: under a minute)"
+"$viabctl" --server "$server" --timeout 0 solve examples/decomposed/composite_inner_trim_demo.json \
+  --name "$inner" --wait
+"$viabctl" --server "$server" info "$inner" | tee "$out/inner_info.txt"
+inner_share=$(sed -n 's/^kernel *\([0-9.]*\)% of the grid.*/\1/p' "$out/inner_info.txt" | head -1)
+if awk -v s="${inner_share:-0}" 'BEGIN { exit !(s > 0) }'; then
+  flown=$inner
+  echo "== INNER_adv holds ${inner_share} % of the grid: the flights use it (its certified kernel)"
+else
+  flown=$name
+  echo "== INNER_adv is empty (${inner_share:-0} % of the grid; its parts above say which one and why):"
+  echo "   the flights use the OUTER kernel $name, which bounds the kernel from outside only"
+fi
 trim=(h=9980 V_K=186 gamma_K=0 chi_K=0 alpha_K=2.357 mu_K=0 delta_T=84.36)
 at() {  # at [FREE_AXIS...]: --at AXIS=VALUE for every trim coordinate but the free axes
   for kv in "${trim[@]}"; do
@@ -55,7 +72,7 @@ for pair in "h V_K" "gamma_K alpha_K" "chi_K mu_K" "V_K delta_T"; do
 done
 "$viabctl" --server "$server" download "$name" -o "$out/reduced_aircraft.h5"
 
-echo "== flying the simulator against the served kernel (100 s each; EKF, NDI, eq. 12 at 50 Hz)"
+echo "== flying the simulator against the served kernel $flown (100 s each; EKF, NDI, eq. 12 at 50 Hz)"
 # At the paper's tau = 0.2 s from section 6.3's trim (9980 m, 186 m/s), in the two controller
 # modes (docs/section6.md): "paper" is eq. (12) with its ties broken by a 2 s look-ahead under
 # every wind, then by an altitude/speed/course autopilot's command;
@@ -64,7 +81,7 @@ echo "== flying the simulator against the served kernel (100 s each; EKF, NDI, e
 for mode in paper safety-filter; do
   echo "-- mode $mode, tau 0.2 s"
   status=0
-  "$viabsim" --server "$server" --kernel "$name" --wind none --wind optimal --wind dryden:3 \
+  "$viabsim" --server "$server" --kernel "$flown" --wind none --wind optimal --wind dryden:3 \
     --wind dryden:12 --duration 100 --tau 0.2 --mode "$mode" -o "$out/flight_$mode" || status=$?
   if [ "$status" -eq 1 ]; then
     echo "(some flights left the kernel: docs/section6.md says why, case by case)"

@@ -30,7 +30,7 @@ GAMES = {
 
 
 def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_count=2,
-         box=None, commands=None, delta=None, fixed=None):
+         box=None, commands=None, delta=None, fixed=None, local=False, coupling_box=None):
     states, own, coupling = GAMES[game]
     box = dict(BOX, **(box or {}))
     commands = dict(COMMANDS, **(commands or {}))
@@ -42,7 +42,8 @@ def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_c
     axes = [{"name": s, "unit": box[s][0], "lower": box[s][1], "upper": box[s][2], "nodes": n}
             for s, n in zip(states, nodes)]
     controls = [candidates(c, *commands[c], command_count) for c in own]
-    coupled = [candidates(c, *box[c], k) for c, k in zip(coupling, coupling_counts)]
+    ranges = dict(box, **(coupling_box or {}))
+    coupled = [candidates(c, *ranges[c], k) for c, k in zip(coupling, coupling_counts)]
     for c in coupled:  # a coupling input held at one value (not a sound band: a diagnosis)
         if c["name"] in (fixed or {}):
             c.update({"values": [fixed[c["name"]]]})
@@ -52,6 +53,8 @@ def spec(game, algorithm, nodes, coupling_counts, title, command_count=2, wind_c
     solver = {"algorithm": algorithm}
     if delta:
         solver.update({"time_step": "FIXED", "fixed_delta_s": delta})
+    if local:  # INNER's node-local windows (docs/solver.md)
+        solver["local_bounds"] = True
     return {
         "name": f"{game} sub-game, {'cooperative' if cooperative else 'adversarial'} coupling, "
                 f"{algorithm}, {title}",
@@ -147,6 +150,18 @@ def main():
               "coarse"),
          spec("longitudinal", "INNER", RESOLUTIONS["longitudinal"]["coarse"],
               COUPLING_COUNTS["longitudinal"], "coarse")])
+    # The same bracket around the trim, with node-local windows: the longitudinal game on the
+    # trim box at 0.1 s, the lateral game taking that box as its coupling (docs/validation.md).
+    # "demo" is what scripts/demo.sh solves (under a minute), "fine" the measured resolution.
+    for level, longitudinal in (("demo", [14, 21, 11, 11, 6]), ("fine", [26, 41, 21, 11, 11])):
+        out[f"composite_inner_trim_{level}.json"] = composite(
+            f"reduced aircraft as lateral x longitudinal sub-games on the trim box, INNER_adv, "
+            f"node-local windows, {level}",
+            [spec("lateral", "INNER", [400, 400] if level == "demo" else [800, 800],
+                  [2, 3, 3, 3, 2], "coupling = the longitudinal trim box", command_count=5,
+                  wind_count=3, coupling_box=TRIM_BOX, delta=0.05, local=True),
+             spec("longitudinal", "INNER", longitudinal, [3], "trim box", command_count=3,
+                  wind_count=3, box=TRIM_BOX, commands=TRIM_ALPHA_C, delta=0.1, local=True)])
     for game, resolutions in RESOLUTIONS.items():
         for level, nodes in resolutions.items():
             for algorithm in ("INNER", "OUTER"):
