@@ -193,9 +193,10 @@ uint64_t MinimumSolverMemory(const Problem& problem) {
     // The iterate, its filtered copy, and one byte per tabulated column (estimated as 8 per
     // node: the aircraft's 45 columns over its 10 chi_K nodes are 4.5).
     // Node-local windows (INNER): a filtered copy per further window class that some node
-    // reads (at least one, at most kLocalWindowClasses - 1), each column's own window while
-    // the classes are chosen, and a class byte per (row, control).
-    return n * (problem.settings.local_bounds ? 16 + 4 + 12 : 16);
+    // reads (at least one, at most kLocalWindowClasses - 1; 8 counted here, about what the
+    // 5-axis longitudinal game reads), each column's own window while the classes are
+    // chosen, and a class byte per (row, control).
+    return n * (problem.settings.local_bounds ? 16 + 4 * 8 + 12 : 16);
   }
   const bool reference = problem.settings.scheme == SchemeKind::kReference;
   // reference: two double arrays (Jacobi) + g; fast: one float array (+ g for MODEL, and a

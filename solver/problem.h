@@ -41,7 +41,7 @@ constexpr size_t kMaxSpecNameBytes = 1024;
 constexpr double kMaxDynamicsRate = 1e30;
 
 // INNER with local bounds: how many window classes (filtered copies of V) a sweep keeps.
-constexpr int kLocalWindowClasses = 16;
+constexpr int kLocalWindowClasses = 32;
 
 struct SolverSettings {
   AlgorithmKind algorithm = AlgorithmKind::kUpwind;
