@@ -173,6 +173,30 @@ variant "$tmp/long.json" "$tmp/long_more.json" "d['solver']['max_iterations']=30
 "$bin" "$tmp/long_more.json" -o "$tmp/long.h5" --resume -q --threads 2 >"$tmp/long_resume.out" 2>&1
 check "SIGTERM: one process resumes the MPI checkpoint" test $? -eq 0
 
+# A composite stopped by SIGTERM in its second part: every rank stops (rank 0's word), rank 0
+# writes the composite checkpoint (the first part, the second's iterate), and 2 ranks resume it
+# to the uninterrupted 2-rank kernel, value for value.
+variant "$src/examples/coupled_integrators_composite.json" "$tmp/cl.json" \
+  "[p.update(solver={'max_iterations': 2500, 'tolerance': 1e-12, 'acceleration': 'NO_ACCELERATION'}) for p in d['parts']]; [a.update(nodes=141) for p in d['parts'] for a in p['axes']]"
+mpi 2 "$bin" "$tmp/cl.json" -o "$tmp/cl_ref.h5" --threads 1 -q >/dev/null 2>&1
+check "composite SIGTERM: the uninterrupted run exits 0" test $? -eq 0
+"$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/cl.json" -o "$tmp/cl.h5" \
+  --threads 1 --progress-format lines >"$tmp/cl.out" 2>&1 &
+mpirun_pid=$!
+for _ in $(seq 1 600); do
+  grep -q "part=1 parts=2" "$tmp/cl.out" 2>/dev/null && break
+  sleep 0.05
+done
+kill -TERM $mpirun_pid
+wait $mpirun_pid
+check "composite SIGTERM: the job fails (interrupted)" test $? -ne 0
+"$bin" info "$tmp/cl.h5.checkpoint.h5" >"$tmp/cl_cp.out" 2>&1
+check "composite SIGTERM: checkpoint of 1 of 2 parts" grep -q "a checkpoint: 1 of 2 parts solved" "$tmp/cl_cp.out"
+mpi 2 "$bin" "$tmp/cl.json" -o "$tmp/cl.h5" --resume --threads 1 -q >"$tmp/cl_resume.out" 2>&1
+check "composite SIGTERM: 2 ranks resume it" test $? -eq 0
+check "composite SIGTERM: resumed equals uninterrupted" /usr/bin/python3 \
+  "$src/tests/cli/compare_kernels.py" "$tmp/cl_ref.h5" "$tmp/cl.h5" 0
+
 # The reference scheme takes the same ghosts (Problem::subdomain) as the fast one.
 variant "$tmp/ring.json" "$tmp/ring_ref.json" "d['solver']['scheme']='REFERENCE'"
 "$bin" "$tmp/ring_ref.json" -o "$tmp/ring_ref.1.h5" --threads 1 -q >/dev/null 2>&1
