@@ -188,6 +188,7 @@ class DiscriminatingScheme : public Scheme {
     std::vector<double> spread;
     std::vector<int> up, down;
     std::vector<int> need;  // local windows: the largest column's own window per axis
+    bool overflow = false;  // local windows: a box beyond the int8 tables' +-kMaxCells
     int reach0 = 0;
   };
   // The table's row of node index k (only the axes f depends on count), f evaluated with
@@ -270,6 +271,7 @@ class DiscriminatingScheme : public Scheme {
   std::vector<uint8_t> row_class_;              // rows_ x pairs_u_
   std::vector<std::vector<float>> class_w_;     // classes but the last: their filtered V
   std::vector<int64_t> class_pairs_;            // (row, control) pairs per class
+  bool box_overflow_ = false;                   // some box beyond the tables (refused)
 
  public:
   // The certified strategy's side (CertifiedStrategy): the windows without the table, and
@@ -424,6 +426,7 @@ void DiscriminatingScheme::RowFigures::Merge(const RowFigures& o) {
     down[i] = std::max(down[i], o.down[i]);
     need[i] = std::max(need[i], o.need[i]);
   }
+  overflow = overflow || o.overflow;
   reach0 = std::max(reach0, o.reach0);
 }
 
@@ -489,6 +492,10 @@ void DiscriminatingScheme::TabulateRow(const Dynamics& model, const std::vector<
         // then stays clear of the cell behind it, however little it moves.
         const double first = std::ceil(lo - error[i] - 0.5 - 1e-9);
         const double last = std::floor(hi + error[i] + 0.5 + 1e-9);
+        // A clamped first cell would drop cells from the box: such a step is refused (Init).
+        if (first < -kMaxDisplacementCells || last - first > kMaxDisplacementCells) {
+          figures.overflow = true;
+        }
         const int8_t from = cells(first);
         const int length =
             static_cast<int>(std::clamp<double>(last - from, 0.0, kMaxDisplacementCells));
@@ -533,6 +540,7 @@ void DiscriminatingScheme::Tabulate(bool keep_table) {
   most_reach0_ = total.reach0;
   if (local_) {
     class_window_.assign(1, total.need);  // reduced across processes in ChooseClasses
+    box_overflow_ = total.overflow;
   }
 }
 
@@ -805,6 +813,11 @@ absl::Status DiscriminatingScheme::Init(const std::vector<float>* initial) {
   Tabulate();
   ComputeWindows();
   if (local_) AssignClasses();
+  if (local_ && p_.subdomain.Max(box_overflow_ ? 1.0 : 0.0) > 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "solver.fixed_delta_s: a reached box with its one-step error spans more than ", kMaxCells,
+        " cells a step along some axis (solver.local_bounds); take a smaller delta"));
+  }
   if (!p_.subdomain.whole()) {
     // A landing and its window must stay inside the ghost layers (GhostLayers): otherwise a
     // slab's result would differ from one process'.
