@@ -2,7 +2,9 @@
 // integrator, whose kernel is known in closed form.
 #include "solver/rollout.h"
 
+#include <atomic>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -322,6 +324,35 @@ TEST(VerifyTest, InnerKernelCertifiedStrategyDoesNotLeakAndTheFileKeepsTheFigure
   // A kernel never verified reads back without figures.
   ASSERT_TRUE(WriteKernel(s.kernel, path).ok());
   EXPECT_FALSE(ReadKernel(path)->stats.verification.present);
+}
+
+// A cancel (a viabd job cancelled while it verifies) ends the run with CANCELLED, from any
+// thread, within a few decisions; the spec's verify section maps onto the options.
+TEST(VerifyTest, ACancelEndsTheRunAndTheSpecSectionMapsOntoTheOptions) {
+  const Solved& s = Inner();
+  VerifyOptions o;
+  o.samples = 200;
+  o.horizon = 100;
+  std::atomic<int> polls{0};
+  o.cancelled = [&polls] { return ++polls > 50; };
+  absl::StatusOr<Verification> v = VerifyKernel(s.kernel, *s.problem.model, o);
+  EXPECT_EQ(v.status().code(), absl::StatusCode::kCancelled) << v.status();
+  EXPECT_LT(polls.load(), 2000);  // not every flight flown to its end
+
+  Problem p = s.problem;
+  EXPECT_FALSE(SpecVerifyOptions(p).has_value());
+  p.spec.mutable_verify()->set_samples(7);
+  p.settings.threads = 1;
+  std::optional<VerifyOptions> given = SpecVerifyOptions(p);
+  ASSERT_TRUE(given.has_value());
+  EXPECT_EQ(given->samples, 7);
+  EXPECT_EQ(given->horizon, 100);  // 0: the default
+  EXPECT_EQ(given->seed, 1u);
+  EXPECT_EQ(given->threads, 1);
+  p.spec.mutable_verify()->set_horizon_s(5);
+  p.spec.mutable_verify()->set_seed(9);
+  EXPECT_EQ(SpecVerifyOptions(p)->horizon, 5);
+  EXPECT_EQ(SpecVerifyOptions(p)->seed, 9u);
 }
 
 }  // namespace
