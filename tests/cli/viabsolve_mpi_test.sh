@@ -175,9 +175,12 @@ check "SIGTERM: one process resumes the MPI checkpoint" test $? -eq 0
 
 # A composite stopped by SIGTERM in its second part: every rank stops (rank 0's word), rank 0
 # writes the composite checkpoint (the first part, the second's iterate), and 2 ranks resume it
-# to the uninterrupted 2-rank kernel, value for value.
+# to the uninterrupted 2-rank kernel, value for value. The second part is the longer (361^2,
+# 20,000 sweeps: seconds), so that on a quiet machine it cannot finish between its first
+# progress line and the signal (at 141^2 and 2,500 sweeps it took under a second and did: the
+# run wrote its kernel instead of a checkpoint).
 variant "$src/examples/coupled_integrators_composite.json" "$tmp/cl.json" \
-  "[p.update(solver={'max_iterations': 2500, 'tolerance': 1e-12, 'acceleration': 'NO_ACCELERATION'}) for p in d['parts']]; [a.update(nodes=141) for p in d['parts'] for a in p['axes']]"
+  "[p.update(solver={'max_iterations': 2500 if i == 0 else 20000, 'tolerance': 1e-12, 'acceleration': 'NO_ACCELERATION'}) for i, p in enumerate(d['parts'])]; [a.update(nodes=141 if i == 0 else 361) for i, p in enumerate(d['parts']) for a in p['axes']]"
 mpi 2 "$bin" "$tmp/cl.json" -o "$tmp/cl_ref.h5" --threads 1 -q >/dev/null 2>&1
 check "composite SIGTERM: the uninterrupted run exits 0" test $? -eq 0
 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/cl.json" -o "$tmp/cl.h5" \
