@@ -27,6 +27,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/string_view.h"
 #include "apps/viabsolve/progress_bar.h"
 #include "base/axis_value.h"
 #include "base/file.h"
@@ -190,15 +191,51 @@ void PrintSummary(const Kernel& k, std::FILE* out) {
   PrintVerification(k, out);
 }
 
+// A JSON string literal: names, units and notes come from users' specs, so quotes, backslashes
+// and control characters are escaped (a kernel named 'a "b"' must still give valid JSON).
+std::string JsonString(absl::string_view text) {
+  std::string out = "\"";
+  for (unsigned char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      out += absl::StrFormat("\\u%04x", c);
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+// The verification's figures (viabsolve verify, a spec's verify section), or "" if none.
+std::string VerificationJson(const Verification& v) {
+  if (!v.present) return "";
+  std::string cases;
+  for (const VerifyCase& c : v.cases) {
+    absl::StrAppend(
+        &cases, cases.empty() ? "" : ", ",
+        absl::StrFormat("{\"policy\": %s, \"wind\": %s, \"viable_starts\": %d, \"leaks\": %d, "
+                        "\"leak_upper95\": %.6g, \"nonviable_starts\": %d, \"driven_out\": %d, "
+                        "\"first_leak_s\": %.6g}",
+                        JsonString(c.policy), JsonString(c.wind), c.viable_starts, c.leaks,
+                        c.leak_upper95, c.nonviable_starts, c.driven_out, c.first_leak_s));
+  }
+  return absl::StrFormat(
+      ", \"verification\": {\"samples\": %d, \"horizon_s\": %.6g, \"seed\": %d, \"tau_s\": %.6g, "
+      "\"note\": %s, \"cases\": [%s]}",
+      v.samples, v.horizon, v.seed, v.tau, JsonString(v.note), cases);
+}
+
 std::string InfoJson(const Kernel& k) {
   const SolveStats& s = k.stats;
   std::string axes;
   for (const GridAxis& a : k.grid.axes()) {
-    absl::StrAppend(
-        &axes, axes.empty() ? "" : ", ",
-        absl::StrFormat("{\"name\": \"%s\", \"unit\": \"%s\", \"lower\": %.17g, "
-                        "\"upper\": %.17g, \"nodes\": %d, \"boundary\": \"%s\"}",
-                        a.name, a.unit, a.lower, a.upper, a.nodes, BoundaryName(a.boundary)));
+    absl::StrAppend(&axes, axes.empty() ? "" : ", ",
+                    absl::StrFormat("{\"name\": %s, \"unit\": %s, \"lower\": %.17g, "
+                                    "\"upper\": %.17g, \"nodes\": %d, \"boundary\": \"%s\"}",
+                                    JsonString(a.name), JsonString(a.unit), a.lower, a.upper,
+                                    a.nodes, BoundaryName(a.boundary)));
   }
   std::string parts;
   if (k.composite != nullptr) {
@@ -206,29 +243,31 @@ std::string InfoJson(const Kernel& k) {
       const Kernel& p = part.kernel;
       std::string names;
       for (const GridAxis& a : p.grid.axes()) {
-        absl::StrAppend(&names, names.empty() ? "" : ", ", "\"", a.name, "\"");
+        absl::StrAppend(&names, names.empty() ? "" : ", ", JsonString(a.name));
       }
       absl::StrAppend(
           &parts, parts.empty() ? "" : ", ",
           absl::StrFormat(
-              "{\"name\": \"%s\", \"model\": \"%s\", \"axes\": [%s], \"nodes\": %d, "
+              "{\"name\": %s, \"model\": %s, \"axes\": [%s], \"nodes\": %d, "
               "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"kernel_fraction\": %.6f}",
-              p.name, p.model, names, p.grid.size(), AlgorithmName(p.stats.algorithm),
-              SoundnessName(p.stats.soundness), p.stats.kernel_fraction));
+              JsonString(p.name), JsonString(p.model), names, p.grid.size(),
+              AlgorithmName(p.stats.algorithm), SoundnessName(p.stats.soundness),
+              p.stats.kernel_fraction));
     }
     parts = absl::StrCat(", \"parts\": [", parts, "]");
   }
   return absl::StrFormat(
-      "{\"name\": \"%s\", \"model\": \"%s\", \"complete\": %s, \"nodes\": %d, \"axes\": [%s], "
-      "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"bounds\": \"%s\", \"scheme\": \"%s\", "
+      "{\"name\": %s, \"model\": %s, \"complete\": %s, \"nodes\": %d, \"axes\": [%s], "
+      "\"algorithm\": \"%s\", \"soundness\": \"%s\", \"soundness_note\": %s, "
+      "\"bounds\": \"%s\", \"scheme\": \"%s\", "
       "\"time_step\": \"%s\", \"delta_min_s\": %.6g, \"delta_max_s\": %.6g, "
       "\"iterations\": %d, \"stop_reason\": \"%s\", \"residual\": %.6g, \"tolerance\": %.6g, "
-      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f%s}",
-      k.name, k.model, k.complete ? "true" : "false", k.grid.size(), axes,
-      AlgorithmName(s.algorithm), SoundnessName(s.soundness), s.bounds, SchemeName(s.scheme),
-      TimeStepName(s.time_step), s.delta_min, s.delta_max, s.iterations,
-      StopReasonName(s.stop_reason), s.residual, s.tolerance, s.wall_seconds, s.kernel_nodes,
-      s.kernel_fraction, parts);
+      "\"wall_seconds\": %.3f, \"kernel_nodes\": %d, \"kernel_fraction\": %.6f%s%s}",
+      JsonString(k.name), JsonString(k.model), k.complete ? "true" : "false", k.grid.size(), axes,
+      AlgorithmName(s.algorithm), SoundnessName(s.soundness), JsonString(s.soundness_note),
+      s.bounds, SchemeName(s.scheme), TimeStepName(s.time_step), s.delta_min, s.delta_max,
+      s.iterations, StopReasonName(s.stop_reason), s.residual, s.tolerance, s.wall_seconds,
+      s.kernel_nodes, s.kernel_fraction, parts, VerificationJson(s.verification));
 }
 
 struct SolveFlags {

@@ -184,6 +184,18 @@ check "solve with a verify section exits 0" test $? -eq 0
 check "the file carries the spec's verification" \
   contains "$tmp/verify_info.out" "verify     40 viable + 40 non-viable starts (with replacement), 5 s, .* seed 3"
 check "the verification has its cases" contains "$tmp/verify_info.out" "plain      adversary         40"
+"$bin" info "$tmp/verify.h5" --json >"$tmp/verify_info.json"
+check "info --json carries the verification" /usr/bin/python3 -c "
+import json, sys; d = json.load(open('$tmp/verify_info.json'))['verification']
+sys.exit(0 if d['samples'] == 40 and d['seed'] == 3 and d['cases'][0]['viable_starts'] == 40 else 1)"
+# Names come from users: info --json stays valid JSON whatever they hold.
+/usr/bin/python3 -c "import json; d=json.load(open('$tmp/verify.json')); d['name']='a \"quoted\" \\\\ name\twith a tab'; \
+d.pop('verify'); json.dump(d, open('$tmp/quoted.json', 'w'))"
+"$bin" "$tmp/quoted.json" -o "$tmp/quoted.h5" -q >/dev/null 2>&1
+"$bin" info "$tmp/quoted.h5" --json >"$tmp/quoted_info.json"
+check "info --json escapes a name's quotes, backslash and tab" /usr/bin/python3 -c "
+import json, sys; d = json.load(open('$tmp/quoted_info.json'))
+sys.exit(0 if d['name'] == 'a \"quoted\" \\\\ name\twith a tab' and 'verification' not in d else 1)"
 sed 's/"samples": 40/"samples": 0/' "$tmp/verify.json" >"$tmp/verify_bad.json"
 "$bin" "$tmp/verify_bad.json" -o "$tmp/verify_bad.h5" 2>"$tmp/verify_bad.err"
 check "a bad verify section exits 2" test $? -eq 2
