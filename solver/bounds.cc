@@ -20,16 +20,19 @@ DynamicsBounds Zero(int n, int np, int nq) {
   return b;
 }
 
-// Largest |df_i / dz_j| by a central difference of step 1e-4 of z_j's range, folded into
-// `into[i][j]`; `which` is the argument (0 x, 1 u, 2 v) that z is.
-void FoldDerivatives(const Dynamics& model, std::vector<double> x, std::vector<double> u,
+// Central differences along each component z_j of one argument (`which`: 0 x, 1 u, 2 v),
+// folded into `into[i][j]` as maxima: with `f` (f at the point) null, the largest |df_i / dz_j|
+// (step 1e-4 of z_j's range); with it, the largest |d^2 f_i / dz_j^2| (step 1e-3: the second
+// difference divides rounding by the step squared).
+void FoldDifferences(const Dynamics& model, std::vector<double> x, std::vector<double> u,
                      std::vector<double> v, int which, const std::vector<double>& lo,
-                     const std::vector<double>& hi, std::vector<std::vector<double>>& into) {
+                     const std::vector<double>& hi, const std::vector<double>* f,
+                     std::vector<std::vector<double>>& into) {
   const int n = static_cast<int>(x.size());
   std::vector<double> fp(n), fm(n);
   std::vector<double>& z = which == 0 ? x : which == 1 ? u : v;
   for (size_t j = 0; j < z.size(); ++j) {
-    const double step = 1e-4 * (hi[j] - lo[j]);
+    const double step = (f == nullptr ? 1e-4 : 1e-3) * (hi[j] - lo[j]);
     if (!(step > 0)) continue;
     const double z0 = z[j];
     z[j] = z0 + step;
@@ -38,29 +41,9 @@ void FoldDerivatives(const Dynamics& model, std::vector<double> x, std::vector<d
     model.Evaluate(x, u, v, absl::MakeSpan(fm));
     z[j] = z0;
     for (int i = 0; i < n; ++i) {
-      into[i][j] = std::max(into[i][j], std::abs(fp[i] - fm[i]) / (2 * step));
-    }
-  }
-}
-
-// Largest |d^2 f_i / dv_k^2| by a central second difference of step 1e-3 of v_k's range.
-void FoldCurvatures(const Dynamics& model, const std::vector<double>& x,
-                    const std::vector<double>& u, std::vector<double> v,
-                    const std::vector<double>& f, const std::vector<double>& lo,
-                    const std::vector<double>& hi, std::vector<std::vector<double>>& into) {
-  const int n = static_cast<int>(x.size());
-  std::vector<double> fp(n), fm(n);
-  for (size_t k = 0; k < v.size(); ++k) {
-    const double step = 1e-3 * (hi[k] - lo[k]);
-    if (!(step > 0)) continue;
-    const double v0 = v[k];
-    v[k] = v0 + step;
-    model.Evaluate(x, u, v, absl::MakeSpan(fp));
-    v[k] = v0 - step;
-    model.Evaluate(x, u, v, absl::MakeSpan(fm));
-    v[k] = v0;
-    for (int i = 0; i < n; ++i) {
-      into[i][k] = std::max(into[i][k], std::abs(fp[i] - 2 * f[i] + fm[i]) / (step * step));
+      const double d = f == nullptr ? (fp[i] - fm[i]) / (2 * step)
+                                    : (fp[i] - 2 * (*f)[i] + fm[i]) / (step * step);
+      into[i][j] = std::max(into[i][j], std::abs(d));
     }
   }
 }
@@ -116,11 +99,11 @@ DynamicsBounds SampleBounds(const Dynamics& model, const BoundsBox& box, int sam
     const std::vector<double> v = draw(box.v_lower, box.v_upper, inputs);
     model.Evaluate(x, u, v, absl::MakeSpan(f));
     for (int i = 0; i < n; ++i) b.speed[i] = std::max(b.speed[i], std::abs(f[i]));
-    FoldDerivatives(model, x, u, v, 0, box.x_lower, box.x_upper, b.state);
-    FoldDerivatives(model, x, u, v, 1, box.u_lower, box.u_upper, b.control);
-    FoldDerivatives(model, x, u, v, 2, box.v_lower, box.v_upper, b.disturbance);
+    FoldDifferences(model, x, u, v, 0, box.x_lower, box.x_upper, nullptr, b.state);
+    FoldDifferences(model, x, u, v, 1, box.u_lower, box.u_upper, nullptr, b.control);
+    FoldDifferences(model, x, u, v, 2, box.v_lower, box.v_upper, nullptr, b.disturbance);
     if (!model.affine_in_disturbances()) {
-      FoldCurvatures(model, x, u, v, f, box.v_lower, box.v_upper, b.disturbance_curvature);
+      FoldDifferences(model, x, u, v, 2, box.v_lower, box.v_upper, &f, b.disturbance_curvature);
     }
   }
   return b;

@@ -119,13 +119,7 @@ json.dump(d, open(sys.argv[2], "w"))
 PY
 "$bin" "$tmp/cbig.json" -o "$tmp/cbig_ref.h5" -q >/dev/null
 "$bin" "$tmp/cbig.json" -o "$tmp/cbig.h5" --progress-format lines >"$tmp/cint.out" 2>"$tmp/cint.err" &
-pid=$!
-for _ in $(seq 1200); do
-  grep -q 'part=1 parts=2' "$tmp/cint.out" 2>/dev/null && break
-  sleep 0.05
-done
-kill -INT $pid
-wait $pid
+interrupt_when $! "$tmp/cint.out" 'part=1 parts=2' INT
 check "composite: SIGINT in part 2 exits 130" test $? -eq 130
 "$bin" info "$tmp/cbig.h5.checkpoint.h5" >"$tmp/ccp.out"
 check "composite: checkpoint of 1 of 2 parts" contains "$tmp/ccp.out" "a checkpoint: 1 of 2 parts solved"
@@ -147,13 +141,7 @@ JSON
 # Interrupt once sweeps run (the first progress line), not after a fixed time: 3000 sweeps
 # at a tolerance the float32 iterate never reaches leave seconds to spare at any speed.
 "$bin" "$tmp/big.json" -o "$tmp/big.h5" --progress-format lines >"$tmp/int.out" 2>"$tmp/int.err" &
-pid=$!
-for _ in $(seq 600); do
-  grep -q '^progress iteration=' "$tmp/int.out" 2>/dev/null && break
-  sleep 0.05
-done
-kill -INT $pid
-wait $pid
+interrupt_when $! "$tmp/int.out" '^progress iteration=' INT
 rc=$?
 check "SIGINT exits 130" test $rc -eq 130
 check "checkpoint written" test -e "$tmp/big.h5.checkpoint.h5"

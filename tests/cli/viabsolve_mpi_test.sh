@@ -156,16 +156,9 @@ variant "$src/examples/reduced_aircraft_paper.json" "$tmp/long.json" \
 # mpirun itself in the background (not through the function: $! would be a subshell).
 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/long.json" -o "$tmp/long.h5" \
   --threads 1 >"$tmp/long.out" 2>&1 &
-mpirun_pid=$!
 # Interrupt once sweeps run (setup done, the handlers installed), not after a fixed time: the
 # solve's length depends on the machine and on how fast the scheme converges.
-for _ in $(seq 1 600); do
-  grep -q "viabsolve: it " "$tmp/long.out" 2>/dev/null && break
-  sleep 0.1
-done
-sleep 0.5
-kill -TERM $mpirun_pid
-wait $mpirun_pid
+interrupt_when $! "$tmp/long.out" "viabsolve: it " TERM 0.5
 check "SIGTERM: the job fails (interrupted)" test $? -ne 0
 check "SIGTERM: rank 0 says where the checkpoint is" grep -q "checkpoint written to" "$tmp/long.out"
 check "SIGTERM: checkpoint written" test -f "$tmp/long.h5.checkpoint.h5"
@@ -185,13 +178,7 @@ mpi 2 "$bin" "$tmp/cl.json" -o "$tmp/cl_ref.h5" --threads 1 -q >/dev/null 2>&1
 check "composite SIGTERM: the uninterrupted run exits 0" test $? -eq 0
 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 "$bin" "$tmp/cl.json" -o "$tmp/cl.h5" \
   --threads 1 --progress-format lines >"$tmp/cl.out" 2>&1 &
-mpirun_pid=$!
-for _ in $(seq 1 600); do
-  grep -q "part=1 parts=2" "$tmp/cl.out" 2>/dev/null && break
-  sleep 0.05
-done
-kill -TERM $mpirun_pid
-wait $mpirun_pid
+interrupt_when $! "$tmp/cl.out" "part=1 parts=2" TERM
 check "composite SIGTERM: the job fails (interrupted)" test $? -ne 0
 "$bin" info "$tmp/cl.h5.checkpoint.h5" >"$tmp/cl_cp.out" 2>&1
 check "composite SIGTERM: checkpoint of 1 of 2 parts" grep -q "a checkpoint: 1 of 2 parts solved" "$tmp/cl_cp.out"
